@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 __all__ = ["as_finite", "check_positive", "check_nonnegative", "check_range", "check_int"]
@@ -23,7 +25,7 @@ def as_finite(name: str, value, dtype=float, shape_tail: tuple | None = None) ->
         if tail is None or any(s is not None and s != t for s, t in zip(shape_tail, tail)):
             want = "(..., " + ", ".join("*" if s is None else str(s) for s in shape_tail) + ")"
             raise ValueError(f"{name} must have shape {want}, got shape {arr.shape}")
-    if not np.all(np.isfinite(arr)):
+    if not np.isfinite(arr).all():
         raise ValueError(f"{name} must be finite (no NaN or inf), got {value!r}")
     return arr
 
@@ -31,7 +33,7 @@ def as_finite(name: str, value, dtype=float, shape_tail: tuple | None = None) ->
 def check_positive(name: str, value) -> float:
     """A finite scalar > 0."""
     v = float(value)
-    if not np.isfinite(v) or v <= 0:
+    if not math.isfinite(v) or v <= 0:
         raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
     return v
 
@@ -39,7 +41,7 @@ def check_positive(name: str, value) -> float:
 def check_nonnegative(name: str, value) -> float:
     """A finite scalar >= 0."""
     v = float(value)
-    if not np.isfinite(v) or v < 0:
+    if not math.isfinite(v) or v < 0:
         raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
     return v
 

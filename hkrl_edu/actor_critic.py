@@ -185,7 +185,8 @@ def probe_strength(V, sigma0: float, V0: float, V1: float):
     V0, V1 : float, V0 < V1
         The value levels at which the probe is full and vanishes.
     """
-    return sigma0 * np.clip((V1 - np.asarray(V)) / (V1 - V0), 0.0, 1.0)
+    # min{1, max{0, .}} as written (np.minimum/np.maximum: np.clip's result, less overhead)
+    return sigma0 * np.minimum(np.maximum((V1 - np.asarray(V)) / (V1 - V0), 0.0), 1.0)
 
 
 class ActorCritic:
@@ -294,7 +295,7 @@ class ActorCritic:
         mask = self.valid & np.asarray(learn, dtype=bool)
         # Eq. (11) with V(t - dt) as computed at the previous step
         delta = np.where(mask, td_error_euler(r, V, self.V_prev, self.dt, self.tau), 0.0)
-        if np.any(mask):
+        if mask.any():
             self._learn(delta, mask)
         return b, V, delta
 

@@ -73,7 +73,9 @@ class HexapodSensors:
         self.limits = np.asarray(limits, dtype=float)
 
     def net_input(self, obs):
-        return np.stack([obs[..., :12], obs[..., 12:24]], axis=-1)
+        # a view, (..., 24) -> (..., 2, 12) -> (..., 12, 2): angle and velocity of each axis
+        obs = np.asarray(obs)
+        return obs[..., :24].reshape(obs.shape[:-1] + (2, 12)).swapaxes(-1, -2)
 
     def hk_input(self, obs):
         return obs[..., :12] / self.limits
@@ -154,7 +156,7 @@ class Learner:
         """
         b, V, _ = self.ac.observe(self.sensors.net_input(obs), reward, learn=learn)
         probe = self._probe(obs, rng, learn_probe)
-        if new_trial is not None and np.any(new_trial):
+        if new_trial is not None and np.asarray(new_trial).any():
             rows = np.asarray(new_trial, dtype=bool)
             self.start_trial(rng, rows)
             obs_act = obs if obs_new is None else obs_new

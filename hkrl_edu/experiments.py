@@ -602,15 +602,20 @@ def trial_seed(seed: int, run: int, trial: int) -> int:
     return int(np.random.SeedSequence(seed, spawn_key=(run, trial)).generate_state(1)[0])
 
 
-def _occupancy_index(x, grid: Grid):
-    """Index of the nearest grid cell of each axis's (theta, omega), shape (12,)."""
+def _occupancy_cells(grid: Grid):
+    """Per dimension (lo, hi - lo, n) of the centres, for :func:`_occupancy_index`."""
+    return [(c[..., 0], c[..., -1] - c[..., 0], c.shape[-1]) for c in grid.centres]
+
+
+def _occupancy_index(x, grid: Grid, cells=None):
+    """Index of the nearest grid cell of each axis's (theta, omega), shape (12,).
+
+    ``cells`` is ``_occupancy_cells(grid)``, computed once per run (it is the same every step).
+    """
     idx = []
-    for d in range(grid.dims):
-        c = grid.centres[d]  # (12, n)
-        lo, hi = c[..., 0], c[..., -1]
-        n = c.shape[-1]
-        k = np.rint((x[..., d] - lo) / (hi - lo) * (n - 1)).astype(int)
-        idx.append(np.clip(k, 0, n - 1))
+    for d, (lo, span, n) in enumerate(cells or _occupancy_cells(grid)):
+        k = np.rint((x[..., d] - lo) / span * (n - 1)).astype(int)
+        idx.append(np.minimum(np.maximum(k, 0), n - 1))
     return idx[0] * grid.centres[1].shape[-1] + idx[1]
 
 
@@ -666,6 +671,7 @@ def hexapod_job(cfg: HexapodConfig, controller: str, run: int, out: str, resume:
 
     env = cfg.env()
     idx12 = np.arange(12)
+    cells = _occupancy_cells(grid)
     try:
         obs, _ = env.reset(seed=trial_seed(cfg.seed, run, first))
         obs = obs.astype(float)[None]
@@ -680,7 +686,7 @@ def hexapod_job(cfg: HexapodConfig, controller: str, run: int, out: str, resume:
                 o, r, _, truncated, info = env.step(u[0])
                 obs = o.astype(float)[None]
                 x = learner.sensors.net_input(obs)[0]
-                counts[idx12, _occupancy_index(x, grid)] += 1
+                counts[idx12, _occupancy_index(x, grid, cells)] += 1
                 new = None
                 obs_new = None
                 if truncated:

@@ -81,13 +81,29 @@ def _mv(A, v):
     return (A @ v[..., None])[..., 0]
 
 
+try:  # the LAPACK gesv gufunc behind np.linalg.solve, without its ~9 us of Python checks
+    from numpy.linalg import _umath_linalg
+
+    _GESV = _umath_linalg.solve
+except (ImportError, AttributeError):  # pragma: no cover - a numpy without it: use the public API
+    _GESV = None
+
+
 def _solve(A, b):
     """Solve A y = b over leading batch axes: A (..., k, k), b (..., k) -> y (..., k).
 
     For k = 1 (the pendulum) this is a division, which is much cheaper than a batched LU solve.
+    For float64 it calls the gufunc that ``np.linalg.solve`` calls (so the result is the same, bit
+    for bit); a singular system (non-finite result) is handed to ``np.linalg.solve``, which raises
+    its usual ``LinAlgError``.
     """
     if A.shape[-1] == 1:
         return b / A[..., 0, :]
+    if _GESV is not None and A.dtype == np.float64 and b.dtype == np.float64:
+        with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+            y = _GESV(A, b[..., None], signature="dd->d")[..., 0]
+        if np.isfinite(y).all():
+            return y
     return np.linalg.solve(A, b[..., None])[..., 0]
 
 

@@ -25,6 +25,7 @@ joint axis), evaluated in one call by giving the centres shape ``(12, n_d)``.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -127,29 +128,59 @@ class Grid:
         highs = np.stack([lim, np.full_like(lim, omega_max)], axis=-1)
         return cls.regular(lows, highs, (n, n), (False, False), width_factor)
 
+    @cached_property
+    def _stacked(self):
+        """Centres (*axes, D, n) and widths (*axes, D, 1) of all dimensions at once, if every
+        dimension has the same number n of centres (else None); built once (the grid is immutable).
+        """
+        if len({np.shape(c)[-1] for c in self.centres}) != 1:
+            return None
+        centres = np.stack([np.asarray(c, dtype=float) for c in self.centres], axis=-2)
+        widths = np.stack([np.broadcast_to(np.asarray(w, dtype=float), self.axes)
+                           for w in self.widths], axis=-1)[..., None]
+        return centres, widths
+
     def _check_x(self, x):
         return as_finite("x", x, shape_tail=tuple(self.axes) + (self.dims,))
 
 
 def _axis_factors(x, grid: Grid, with_grad: bool):
-    """1-D normalised factors b^(d) (..., n_d) and, optionally, their derivatives d b^(d)/d x_d."""
-    out, grads = [], []
+    """1-D normalised factors b^(d) (..., n_d) and, optionally, their derivatives d b^(d)/d x_d.
+
+    All D dimensions are computed in one set of array operations when they have the same number of
+    centres (the paper's 15 x 15 grids), otherwise one dimension at a time; the numbers are the same.
+    """
+    stacked = grid._stacked
+    if stacked is None:
+        factors = [_factor(x[..., d, None], grid.centres[d], np.asarray(grid.widths[d])[..., None],
+                           grid.periodic[d], with_grad) for d in range(grid.dims)]
+        return [f[0] for f in factors], [f[1] for f in factors]
+    centres, widths = stacked
+    diff = x[..., None] - centres  # (..., *axes, D, n)
     for d in range(grid.dims):
-        diff = x[..., d, None] - grid.centres[d]
         if grid.periodic[d]:
-            diff = wrap_angle(diff)
-        width = np.asarray(grid.widths[d])[..., None]
-        q = diff / width
-        # a_k = exp(-((x - mu_k)/Delta)^2); shift by the max exponent for numerical safety
-        logits = -q * q
-        a = np.exp(logits - logits.max(axis=-1, keepdims=True))
-        b = a / a.sum(axis=-1, keepdims=True)
-        out.append(b)
-        if with_grad:
-            # d log a_k / dx = -2 (x - mu_k) / Delta^2;  db_k/dx = b_k (g_k - sum_j b_j g_j)
-            gk = -2.0 * q / width
-            grads.append(b * (gk - (b * gk).sum(axis=-1, keepdims=True)))
-    return out, grads
+            diff[..., d, :] = wrap_angle(diff[..., d, :])
+    b, db = _factor(diff, None, widths, False, with_grad)
+    out = [b[..., d, :] for d in range(grid.dims)]
+    return out, ([db[..., d, :] for d in range(grid.dims)] if with_grad else [])
+
+
+def _factor(x, centres, width, periodic, with_grad):
+    """One 1-D normalised factor b_k = a_k / sum_j a_j, a_k = exp(-((x - mu_k)/Delta)^2), over the
+    last axis, and (optionally) its derivative; ``centres=None`` means ``x`` is already x - mu."""
+    diff = x if centres is None else x - centres
+    if periodic:
+        diff = wrap_angle(diff)
+    q = diff / width
+    # shift by the max exponent for numerical safety
+    logits = -q * q
+    a = np.exp(logits - logits.max(axis=-1, keepdims=True))
+    b = a / a.sum(axis=-1, keepdims=True)
+    if not with_grad:
+        return b, None
+    # d log a_k / dx = -2 (x - mu_k) / Delta^2;  db_k/dx = b_k (g_k - sum_j b_j g_j)
+    gk = -2.0 * q / width
+    return b, b * (gk - (b * gk).sum(axis=-1, keepdims=True))
 
 
 def _outer(factors):

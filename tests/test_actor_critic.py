@@ -111,6 +111,26 @@ def test_ngnet_per_axis_grids_match_separate_grids():
         np.testing.assert_allclose(b[:, a], features(x[:, a], g1), rtol=1e-13)
 
 
+@pytest.mark.parametrize("grid", [Grid.pendulum(), Grid.hexapod(np.array([np.pi / 8, np.pi / 4] * 6)),
+                                  Grid.regular([-1.0, -2.0], [1.0, 2.0], (5, 5), (True, False))])
+def test_ngnet_all_dimensions_at_once_equals_one_at_a_time(grid):
+    # the stacked fast path (equal centre counts) must give the per-dimension numbers bit for bit
+    from hkrl_edu.ngnet import _axis_factors, _factor
+
+    rng = np.random.default_rng(4)
+    x = rng.normal(size=(3, *grid.axes, grid.dims)) * 3
+    fast, fast_d = _axis_factors(x, grid, True)
+    for d in range(grid.dims):
+        b, db = _factor(x[..., d, None], grid.centres[d], np.asarray(grid.widths[d])[..., None],
+                        grid.periodic[d], True)
+        assert np.array_equal(fast[d], b) and np.array_equal(fast_d[d], db)
+    # a grid with unequal counts takes the per-dimension path and still sums to one
+    g2 = Grid.regular([-1.0, -2.0], [1.0, 2.0], (4, 6))
+    assert g2._stacked is None
+    np.testing.assert_allclose(features(x[:2, ..., :2].reshape(-1, 2)[:5], g2).sum(-1), 1.0,
+                               rtol=1e-12)
+
+
 def test_grid_and_features_reject_bad_input():
     with pytest.raises(ValueError, match="width_factor"):
         Grid.pendulum(width_factor=-1.0)

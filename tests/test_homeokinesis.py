@@ -819,3 +819,16 @@ def test_robust_mode_stays_bounded_on_a_12_dim_linear_system():
         assert np.all(np.isfinite(v)), k
     assert np.all(np.isfinite(c.last_E))
     assert maxC < 20 and np.max(np.abs(c.C)) < 20, maxC
+
+
+def test_solve_helper_equals_numpy_solve_and_raises_on_singular():
+    # the hot path calls LAPACK's gesv gufunc directly; it must be np.linalg.solve bit for bit
+    from hkrl_edu.homeokinesis import _solve
+
+    rng = np.random.default_rng(5)
+    A = rng.normal(size=(4, 12, 12)) + 4 * np.eye(12)
+    b = rng.normal(size=(4, 12))
+    assert np.array_equal(_solve(A, b), np.linalg.solve(A, b[..., None])[..., 0])
+    np.testing.assert_allclose(np.einsum("bij,bj->bi", A, _solve(A, b)), b, atol=1e-12)
+    with pytest.raises(np.linalg.LinAlgError):
+        _solve(np.zeros((2, 3, 3)), np.ones((2, 3)))
