@@ -29,6 +29,7 @@ import pickle
 import platform
 import shutil
 import sys
+import threading
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -290,6 +291,26 @@ def _count_rows(path: Path) -> int:
         return 0
 
 
+#: Set when :func:`run_jobs` is interrupted; jobs running in threads of this process (``workers=1``)
+#: see it at their next check (:func:`_check_stop`, once per trial or control step) and stop there.
+_STOP = threading.Event()
+
+
+def _check_stop() -> None:
+    if _STOP.is_set():
+        raise KeyboardInterrupt("the run was interrupted")
+
+
+def _stop_workers(executor) -> None:
+    """End a process pool's workers now (their jobs' work is in the checkpoints, which are written
+    atomically; rows written after a checkpoint are dropped on ``--resume``)."""
+    procs = list((getattr(executor, "_processes", None) or {}).values())  # private: no public API
+    for proc in procs:
+        proc.terminate()
+    for proc in procs:
+        proc.join(10)
+
+
 def run_jobs(func, jobs: list, out: Path, total_rows: int, *, executor=None, workers: int = 1,
              progress: bool = True, desc: str = "trials", on_poll=None):
     """Run ``func(*job)`` for every job on ``executor`` with a progress bar over finished trials.
@@ -297,6 +318,10 @@ def run_jobs(func, jobs: list, out: Path, total_rows: int, *, executor=None, wor
     ``executor`` may be any :class:`concurrent.futures.Executor`; if None, a process pool of
     ``workers`` processes (a thread for ``workers == 1``) is made and shut down here.
     ``on_poll()`` is called about twice a second while the jobs run.
+
+    Interrupted (Ctrl-C, or any error), it cancels the jobs not started and stops the running ones
+    of its own executor promptly: a thread job at its next check, a process pool's workers at once.
+    Nothing checkpointed is lost; ``--resume`` continues from the last checkpoints.
     """
     own = executor is None
     if own:
@@ -308,6 +333,8 @@ def run_jobs(func, jobs: list, out: Path, total_rows: int, *, executor=None, wor
 
         bar = tqdm(total=total_rows, desc=desc, unit="trial", dynamic_ncols=True)
     parts = [Path(out) / "parts" / f"{_job_name(job)}.csv" for job in jobs]
+    _STOP.clear()
+    futures = []
     try:
         futures = [executor.submit(func, *job) for job in jobs]
         pending = set(futures)
@@ -321,6 +348,16 @@ def run_jobs(func, jobs: list, out: Path, total_rows: int, *, executor=None, wor
             if on_poll is not None:
                 on_poll()
         return [f.result() for f in futures]
+    except BaseException:
+        _STOP.set()
+        if own and isinstance(executor, cf.ProcessPoolExecutor):
+            # the broken pool fails every job it has not finished, and starts none; cancelling them
+            # here first would trip a bug of Python 3.11's pool (InvalidStateError in its thread)
+            _stop_workers(executor)
+        else:
+            for f in futures:
+                f.cancel()
+        raise
     finally:
         if bar is not None:
             bar.update(sum(_count_rows(p) for p in parts) - bar.n)
@@ -441,6 +478,7 @@ def pendulum_job(cfg: PendulumConfig, controller: str, batch_index: int, start: 
 
     try:
         while np.any(trial < cfg.trials):
+            _check_stop()
             obs, r, done, info = env.step(u)
             steps += 1
             fin = done & (trial < cfg.trials)
@@ -681,6 +719,7 @@ def hexapod_job(cfg: HexapodConfig, controller: str, run: int, out: str, resume:
         else:
             u = ck["u"]  # chosen on this very observation before the interruption
         for trial in range(first, cfg.trials):
+            _check_stop()
             truncated = False
             while not truncated:
                 o, r, _, truncated, info = env.step(u[0])

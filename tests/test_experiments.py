@@ -282,3 +282,48 @@ def test_resume_accepts_a_field_added_later_at_its_default(tmp_path):
         _check_resume_config(tmp_path, "pendulum", PendulumConfig(hk_timing="paper"))
     with pytest.raises(ValueError, match="eps_C"):
         _check_resume_config(tmp_path, "pendulum", PendulumConfig(eps_C=0.5))
+
+
+def _long_job(cfg, name, index, out):
+    """A job that would run for a minute; it records its process and how it ended."""
+    import os
+    import time as _time
+
+    from hkrl_edu.experiments import _check_stop
+
+    folder = __import__("pathlib").Path(out)
+    (folder / f"{name}_{index}.pid").write_text(str(os.getpid()))
+    try:
+        for _ in range(1200):
+            _check_stop()
+            _time.sleep(0.05)
+    except KeyboardInterrupt:
+        (folder / f"{name}_{index}.stopped").write_text("stopped")
+        raise
+    return "finished"
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_interrupted_run_stops_its_jobs_promptly(tmp_path, workers):
+    # Ctrl-C in the main process must end the running jobs (thread: at its next check; process
+    # pool: the workers) instead of waiting for them, and must not start the queued ones
+    import os
+
+    from hkrl_edu.experiments import run_jobs
+
+    jobs = [(None, "job", i, str(tmp_path)) for i in range(workers + 2)]
+
+    def poll():
+        if len(list(tmp_path.glob("*.pid"))) >= workers:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        run_jobs(_long_job, jobs, tmp_path, 10, workers=workers, progress=False, on_poll=poll)
+    pids = [int(p.read_text()) for p in tmp_path.glob("*.pid")]
+    assert len(pids) == workers  # the queued jobs never started
+    if workers == 1:
+        assert (tmp_path / "job_0.stopped").exists()  # the thread job saw the stop request
+    else:
+        for pid in pids:  # the pool's workers are gone
+            with pytest.raises(ProcessLookupError):
+                os.kill(pid, 0)
