@@ -327,12 +327,15 @@ def run_jobs(func, jobs: list, out: Path, total_rows: int, *, executor=None, wor
     if own:
         executor = (cf.ThreadPoolExecutor(1) if workers == 1
                     else cf.ProcessPoolExecutor(workers))
+    parts = [Path(out) / "parts" / f"{_job_name(job)}.csv" for job in jobs]
     bar = None
     if progress:
         from tqdm.auto import tqdm
 
-        bar = tqdm(total=total_rows, desc=desc, unit="trial", dynamic_ncols=True)
-    parts = [Path(out) / "parts" / f"{_job_name(job)}.csv" for job in jobs]
+        # on --resume the rows already written are the bar's start, so rate and ETA count only
+        # this session's trials
+        bar = tqdm(total=total_rows, initial=sum(_count_rows(p) for p in parts), desc=desc,
+                   unit="trial", dynamic_ncols=True)
     _STOP.clear()
     futures = []
     try:

@@ -3,6 +3,7 @@
 import json
 import sys
 import types
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -327,3 +328,21 @@ def test_interrupted_run_stops_its_jobs_promptly(tmp_path, workers):
         for pid in pids:  # the pool's workers are gone
             with pytest.raises(ProcessLookupError):
                 os.kill(pid, 0)
+
+
+def _append_rows(_cfg, name, index, out):
+    with open(Path(out) / "parts" / f"{name}_{index}.csv", "a") as fh:
+        fh.write("r\nr\n")
+
+
+def test_progress_bar_starts_at_the_rows_already_written(tmp_path, capsys):
+    # on --resume the bar starts at the trials done before, so its rate and ETA are this session's
+    from hkrl_edu.experiments import run_jobs
+
+    (tmp_path / "parts").mkdir()
+    (tmp_path / "parts" / "job_0.csv").write_text("header\nr\nr\nr\n")
+    run_jobs(_append_rows, [(None, "job", 0, str(tmp_path))], tmp_path, 5, workers=1,
+             desc="t")
+    err = capsys.readouterr().err
+    assert "3/5" in err.split("\r")[1]  # the first state drawn
+    assert "5/5" in err
