@@ -801,7 +801,13 @@ def run_hexapod(cfg: HexapodConfig, out, *, executor=None, workers: int = 1, res
 
 
 def summarise_hexapod(data: dict) -> dict:
-    """Mean speed +- 95% CI over runs in the first, middle and last 200-trial windows."""
+    """Mean speed over runs in the first, middle and last 200-trial windows, with each run's mean.
+
+    ``ci95`` is the half-width of the Student-t 95 % interval of the mean over runs
+    (t_{0.975, n-1} s / sqrt(n)): with the paper's 3 runs t = 4.30, not the normal 1.96.
+    """
+    from scipy.stats import t as student_t
+
     out = {}
     T = data[next(iter(data))].shape[1]
     w = min(200, T)
@@ -811,8 +817,11 @@ def summarise_hexapod(data: dict) -> dict:
         res = {"windows": {}}
         for lo, hi in windows:
             per_run = np.nanmean(arr[:, lo - 1:hi], axis=1)
-            ci = float(1.96 * per_run.std(ddof=1) / np.sqrt(len(per_run))) if len(per_run) > 1 else 0.0
-            res["windows"][f"{lo}-{hi}"] = {"mean": float(per_run.mean()), "ci95": ci}
+            n = len(per_run)
+            ci = (float(student_t.ppf(0.975, n - 1) * per_run.std(ddof=1) / np.sqrt(n))
+                  if n > 1 else 0.0)
+            res["windows"][f"{lo}-{hi}"] = {"mean": float(per_run.mean()), "ci95": ci,
+                                            "per_run": [float(v) for v in per_run]}
         out[c] = res
     return out
 

@@ -346,3 +346,18 @@ def test_progress_bar_starts_at_the_rows_already_written(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "3/5" in err.split("\r")[1]  # the first state drawn
     assert "5/5" in err
+
+
+def test_hexapod_summary_is_a_student_t_interval_over_runs():
+    from hkrl_edu.experiments import summarise_hexapod
+
+    arr = np.repeat(np.array([[1.0], [2.0], [3.0]]), 600, axis=1)
+    arr[:, 400:] += 10.0  # the last window only
+    s = summarise_hexapod({"rl": arr})["rl"]["windows"]
+    assert list(s) == ["1-200", "101-300", "401-600"]
+    cell = s["1-200"]
+    assert cell["per_run"] == [1.0, 2.0, 3.0] and cell["mean"] == 2.0
+    # s = 1 over runs; t_{0.975, 2} = 4.302653 (tables), not 1.96
+    assert cell["ci95"] == pytest.approx(4.302653 / np.sqrt(3), rel=1e-6)
+    assert s["401-600"]["mean"] == 12.0
+    assert summarise_hexapod({"rl": arr[:1]})["rl"]["windows"]["1-200"]["ci95"] == 0.0
