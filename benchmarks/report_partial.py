@@ -15,6 +15,7 @@ import pickle
 from pathlib import Path
 
 import numpy as np
+from scipy.stats import t as student_t
 
 from hkrl_edu.experiments import CONTROLLERS, occupancy_entropy
 from hkrl_edu.plotting import plot_hexapod
@@ -81,16 +82,19 @@ def _report(args):
         arrays[c] = arr
         for a in range(0, T - w + 1, w):
             per_run = np.array([row[a:a + w].mean() for row in arr if not np.isnan(row[a + w - 1])])
-            if len(per_run) == 0:
+            n = len(per_run)
+            if n == 0:
                 cell = ""
-            elif len(per_run) == 1:
+            elif n == 1:
                 cell = f"{per_run[0]:.4f} (1 run)"
-            else:
-                ci = 1.96 * per_run.std(ddof=1) / np.sqrt(len(per_run))
-                cell = f"{per_run.mean():.4f} +- {ci:.4f} ({len(per_run)} runs)"
+            else:  # Student-t 95 % interval over the runs, then each run's mean
+                ci = student_t.ppf(0.975, n - 1) * per_run.std(ddof=1) / np.sqrt(n)
+                cell = (f"{per_run.mean():.4f} +- {ci:.4f} ("
+                        + " / ".join(f"{v:.4f}" for v in per_run) + ")")
             rows.setdefault(a, {})[c] = cell
     names = list(arrays)
-    print("\n| trials | " + " | ".join(f"{c}: mean speed (m/s)" for c in names) + " |")
+    print("\n| trials | " + " | ".join(f"{c}: mean speed (m/s) +- 95% CI (each run)" for c in names)
+          + " |")
     print("|---|" + "---|" * len(names))
     for a, cells in rows.items():
         print(f"| {a + 1}-{a + w} | " + " | ".join(cells.get(c, "") for c in names) + " |")

@@ -50,3 +50,26 @@ def test_independent_noise_has_no_pattern_and_posture_is_signed(anatomy):
     assert abs(m["tripod"]) < 0.05
     assert m["coherence"] < 0.05
     assert m["lift_up"] == pytest.approx(0.5, abs=0.01)
+
+
+def test_report_partial_reads_rows_to_the_checkpoint_and_gives_t_intervals(tmp_path, capsys):
+    import pickle
+
+    spec = importlib.util.spec_from_file_location("report_partial",
+                                                  ROOT / "benchmarks" / "report_partial.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    parts = tmp_path / "parts"
+    parts.mkdir()
+    for run, level in enumerate((1.0, 2.0, 3.0)):
+        rows = "".join(f"rl,{run},{t},{level}\n" for t in range(1, 5))
+        text = "controller,experiment,trial,speed\n" + rows
+        (parts / f"rl_{run}.csv").write_text(text + "rl,0,5,99.0\n")  # a row after the checkpoint
+        ck = {"csv_offset": len(text.encode()), "counts": None}
+        (parts / f"rl_{run}.ckpt").write_bytes(pickle.dumps(ck))
+    mod.main([str(tmp_path), "--window", "2"])
+    out = capsys.readouterr().out
+    assert "rl_0 4, rl_1 4, rl_2 4" in out  # the row past the checkpoint is not counted
+    half = 4.302653 / math.sqrt(3)  # t_{0.975, 2} s / sqrt(3) with s = 1
+    assert f"| 1-2 | 2.0000 +- {half:.4f} (1.0000 / 2.0000 / 3.0000) |" in out
+    assert "| 3-4 |" in out and "| 5-6 |" not in out

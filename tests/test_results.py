@@ -29,3 +29,25 @@ def test_fig2_summary_recomputes_from_csv_and_matches_docs():
             assert f"{cell['mean']:.2f} +- {cell['ci95']:.2f}" in doc, (c, w)
         t = summary[c]["trials_to_10_successes"]
         assert f"[{t['min']}-{t['max']}], {t['reached']}/50" in doc, c
+
+
+HEX = ROOT / "results" / "hexapod"
+
+
+@pytest.mark.skipif(not (HEX / "hexapod.csv").exists(), reason="no committed Fig. 4 run")
+def test_fig4_summary_recomputes_from_csv_and_matches_docs():
+    from hkrl_edu.experiments import summarise_hexapod
+
+    data = load_csv(HEX / "hexapod.csv")
+    assert {c: a.shape for c, a in data.items()} == {"rl": (3, 4000), "hk": (3, 4000)}
+    assert np.isfinite(data["rl"]).all() and np.isfinite(data["hk"]).all()
+    meta = json.loads((HEX / "hexapod.json").read_text())
+    summary = summarise_hexapod(data)
+    assert json.loads(json.dumps(summary)) == meta["summary"]
+    doc = (ROOT / "docs" / "results.md").read_text()
+    for c in ("rl", "hk"):
+        for w in ("1-200", "1801-2000", "3801-4000"):
+            cell = summary[c]["windows"][w]
+            assert f"{cell['mean']:.4f} +- {cell['ci95']:.4f}" in doc, (c, w)
+            runs = " / ".join(f"{v:.4f}" for v in cell["per_run"])
+            assert runs in doc, (c, w)
