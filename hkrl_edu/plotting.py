@@ -88,12 +88,13 @@ def plot_pendulum(data: dict, path=None, cfg=None, every: int | None = None):
 
 def plot_hexapod(data: dict, path=None, every: int | None = None, window: int = 50):
     """Fig. 4: average speed per trial (points every 200 trials, error bars over runs) and a
-    moving average of the per-trial mean over runs."""
+    moving average of the per-trial mean over runs (thick) and of each run (thin): with three
+    runs the spread between runs says more than an error bar."""
     T = data[next(iter(data))].shape[1]
     every = every or (200 if T >= 400 else max(1, T // 10))
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.2))
     plot_learning_curve(a1, data, every, "mean speed per trial (m/s)")
-    a1.set_title("Fig. 4: hexapod, mean over runs")
+    a1.set_title("Fig. 4: hexapod, mean +- s.d. over runs")
     for c, arr in data.items():
         with warnings.catch_warnings():  # trials no run has reached yet are NaN
             warnings.simplefilter("ignore", RuntimeWarning)
@@ -102,8 +103,14 @@ def plot_hexapod(data: dict, path=None, every: int | None = None, window: int = 
         T = len(m)
         w = max(1, min(window, T))
         ma = np.convolve(m, np.ones(w) / w, mode="valid")
-        a2.plot(np.arange(w, T + 1), ma, color=COLORS.get(c), label=LABELS.get(c, c))
-    return _finish(fig, a2, f"moving average over {window} trials (m/s)", path)
+        a2.plot(np.arange(w, T + 1), ma, color=COLORS.get(c), lw=2, label=LABELS.get(c, c))
+        if arr.shape[0] > 1:
+            for row in arr:
+                row = row[~np.isnan(row)]
+                if len(row) >= w:
+                    a2.plot(np.arange(w, len(row) + 1), np.convolve(row, np.ones(w) / w, "valid"),
+                            color=COLORS.get(c), lw=0.6, alpha=0.6)
+    return _finish(fig, a2, f"moving average over {window} trials (m/s); thin: each run", path)
 
 
 def sensorimotor_loop(ax=None):
