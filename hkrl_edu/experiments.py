@@ -280,7 +280,33 @@ def _versions() -> dict:
         v["pybullet"] = version("pybullet")
     except Exception:  # pragma: no cover
         pass
+    v.update(_machine())
     return v
+
+
+def _machine() -> dict:
+    """The CPU and the SIMD extensions numpy dispatches to on it.
+
+    Results are bitwise reproducible on one machine; on another CPU numpy's SIMD kernels (tanh,
+    exp, ...) can differ in the last bit, and a long hexapod run amplifies that into other (equally
+    valid) trajectories within a few trials (docs/results.md, Fig. 4). So the metadata records it.
+    """
+    cpu = platform.processor() or platform.machine()
+    try:
+        with open("/proc/cpuinfo") as fh:
+            for line in fh:
+                if line.startswith("model name"):
+                    cpu = line.split(":", 1)[1].strip()
+                    break
+    except OSError:  # pragma: no cover - not Linux
+        pass
+    try:
+        from numpy._core._multiarray_umath import __cpu_dispatch__, __cpu_features__
+
+        simd = [f for f in __cpu_dispatch__ if __cpu_features__.get(f)]
+    except ImportError:  # pragma: no cover - another numpy layout
+        simd = []
+    return {"cpu": cpu, "numpy_simd": simd}
 
 
 def _count_rows(path: Path) -> int:
@@ -758,8 +784,9 @@ def run_hexapod(cfg: HexapodConfig, out, *, executor=None, workers: int = 1, res
     jobs = [(cfg, c, r) for c, r in cfg.jobs()]
     t0 = time.time()
     meta_path = out / "hexapod.json"
-    prev_wall = json.loads(meta_path.read_text()).get("wall_time_s", 0.0) if (
-        resume and meta_path.exists()) else 0.0
+    prev = json.loads(meta_path.read_text()) if (resume and meta_path.exists()) else {}
+    prev_wall = prev.get("wall_time_s", 0.0)
+    machines = _machines_used(prev)
     total = cfg.runs * cfg.trials * len(cfg.controllers)
     last = [0.0]
 
@@ -773,7 +800,7 @@ def run_hexapod(cfg: HexapodConfig, out, *, executor=None, workers: int = 1, res
         meta.update({"task": "hexapod", "config": _jsonable(dataclasses.asdict(cfg)),
                      "seed": cfg.seed, "versions": _versions(),
                      "wall_time_s": prev_wall + now - t0, "workers": workers,
-                     "command": " ".join(sys.argv)})
+                     "machines": machines, "command": " ".join(sys.argv)})
         atomic_write(meta_path, json.dumps(meta, indent=2).encode())
 
     try:
@@ -798,6 +825,32 @@ def run_hexapod(cfg: HexapodConfig, out, *, executor=None, workers: int = 1, res
 
     plotting.plot_hexapod(data, out / "hexapod.png")
     return summary
+
+
+def _machines_used(prev: dict) -> list:
+    """The machines (CPU, numpy SIMD) of a run's sessions so far, this one last; warns when this
+    session's differs from the last one's (the run goes on validly, but not bitwise as it would
+    have on the first machine)."""
+    machines = list(prev.get("machines") or [])
+    if not machines and "versions" in prev:  # metadata written before machines were recorded
+        v = prev["versions"]
+        machines = [{"cpu": v.get("cpu", "unrecorded"), "numpy_simd": v.get("numpy_simd"),
+                     "platform": v.get("platform")}]
+    here = dict(_machine(), platform=platform.platform())
+    key = ("cpu", "numpy_simd")  # not the platform string: a kernel update changes no result
+    last = machines[-1] if machines else None
+    if last is not None and last.get("cpu") != "unrecorded" and any(
+            last.get(k) != here[k] for k in key):
+        import warnings
+
+        warnings.warn(f"resuming on another machine ({here['cpu']}, numpy SIMD "
+                      f"{here['numpy_simd']}) than the last session's ({machines[-1]['cpu']}, "
+                      f"{machines[-1]['numpy_simd']}): the run continues from its checkpoints, "
+                      "but its numbers will not be bitwise those of a run on one machine",
+                      RuntimeWarning, stacklevel=3)
+    if last is None or any(last.get(k) != here[k] for k in key):
+        machines.append(here)
+    return machines
 
 
 def summarise_hexapod(data: dict) -> dict:

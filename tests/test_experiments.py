@@ -361,3 +361,27 @@ def test_hexapod_summary_is_a_student_t_interval_over_runs():
     assert cell["ci95"] == pytest.approx(4.302653 / np.sqrt(3), rel=1e-6)
     assert s["401-600"]["mean"] == 12.0
     assert summarise_hexapod({"rl": arr[:1]})["rl"]["windows"]["1-200"]["ci95"] == 0.0
+
+
+def test_metadata_records_the_machines_of_a_resumed_run(monkeypatch):
+    # results are bitwise reproducible on one CPU only, so each session's machine is recorded and a
+    # change of CPU or numpy SIMD level on --resume is warned about
+    import warnings
+
+    from hkrl_edu import experiments as ex
+
+    here = ex._machine()
+    assert here["cpu"] and isinstance(here["numpy_simd"], list)
+    assert ex._machines_used({}) == [dict(here, platform=ex.platform.platform())]
+    same = {"machines": [dict(here, platform="another kernel")]}
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert ex._machines_used(same) == same["machines"]  # same CPU: no warning, no new entry
+    other = {"machines": [{"cpu": "Some Xeon", "numpy_simd": ["AVX512F"], "platform": "p"}]}
+    with pytest.warns(RuntimeWarning, match="another machine.*Some Xeon"):
+        used = ex._machines_used(other)
+    assert [m["cpu"] for m in used] == ["Some Xeon", here["cpu"]]
+    old = {"versions": {"platform": "p"}}  # metadata from before the machines were recorded
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert [m["cpu"] for m in ex._machines_used(old)] == ["unrecorded", here["cpu"]]
