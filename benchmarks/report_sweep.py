@@ -8,7 +8,8 @@ checkpoint, as in ``report_partial.py``). Every (folder, controller) pair is one
 the configuration fields in which the folder differs from the first one; only the first
 ``--trials`` trials of each run are used, so that runs of different lengths compare on the same
 trials. The last column is the occupancy entropy of the visited (theta, omega) cells (bits, mean
-over axes and runs; from the checkpoints, so it covers each run's whole length).
+over axes and runs; from the checkpoints, so it covers each run's whole length, which need not be
+``--trials``). Intervals are Student-t 95 % intervals over the runs, followed by each run's mean.
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+from scipy.stats import t as student_t
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from report_partial import read_parts  # noqa: E402
@@ -45,12 +47,15 @@ def _label(cfg: dict, ref: dict, controller: str) -> str:
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("folders", nargs="+", type=Path)
+    ap.add_argument("folders", nargs="+", type=Path, help="results folders (other paths are skipped)")
     ap.add_argument("--trials", type=int, default=300, help="first trials of each run to use")
     ap.add_argument("--window", type=int, default=100, help="trials per column")
     args = ap.parse_args(argv)
     if args.trials < 1 or args.window < 1 or args.trials % args.window:
         ap.error(f"--trials ({args.trials}) must be a positive multiple of --window ({args.window})")
+    args.folders = [f for f in args.folders if (f / "hexapod.config.json").is_file()]
+    if not args.folders:
+        ap.error("no hexapod results folder (with hexapod.config.json) among the paths given")
     ref = _config(args.folders[0])
     wins = [(a, a + args.window) for a in range(0, args.trials, args.window)]
     print("| learner | runs | " + " | ".join(f"trials {a + 1}-{b}" for a, b in wins)
@@ -66,9 +71,13 @@ def main(argv=None):
             cells = []
             for a, b in wins:
                 per_run = np.array([v[a:b].mean() for v in full])
-                ci = 1.96 * per_run.std(ddof=1) / np.sqrt(len(full)) if len(full) > 1 else 0.0
-                cells.append(f"{per_run.mean():.4f} +- {ci:.4f}" if len(full) > 1
-                             else f"{per_run.mean():.4f}")
+                n = len(full)
+                if n > 1:  # Student-t 95 % interval over the runs, then each run's mean
+                    ci = student_t.ppf(0.975, n - 1) * per_run.std(ddof=1) / np.sqrt(n)
+                    cells.append(f"{per_run.mean():.4f} +- {ci:.4f} ("
+                                 + " / ".join(f"{x:.4f}" for x in per_run) + ")")
+                else:
+                    cells.append(f"{per_run.mean():.4f}")
             ents = [occupancy_entropy(v).mean() for v in counts[c].values() if v is not None]
             ent = f"{np.mean(ents):.2f}" if ents else ""
             print(f"| {_label(cfg, ref, c)} ({folder.name}) | {len(full)} | " + " | ".join(cells)
