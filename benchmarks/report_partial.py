@@ -15,9 +15,8 @@ import pickle
 from pathlib import Path
 
 import numpy as np
-from scipy.stats import t as student_t
 
-from hkrl_edu.experiments import CONTROLLERS, occupancy_entropy
+from hkrl_edu.experiments import CONTROLLERS, occupancy_entropy, t_interval
 from hkrl_edu.plotting import plot_hexapod
 
 
@@ -88,8 +87,7 @@ def _report(args):
             elif n == 1:
                 cell = f"{per_run[0]:.4f} (1 run)"
             else:  # Student-t 95 % interval over the runs, then each run's mean
-                ci = student_t.ppf(0.975, n - 1) * per_run.std(ddof=1) / np.sqrt(n)
-                cell = (f"{per_run.mean():.4f} +- {ci:.4f} ("
+                cell = (f"{per_run.mean():.4f} +- {t_interval(per_run):.4f} ("
                         + " / ".join(f"{v:.4f}" for v in per_run) + ")")
             rows.setdefault(a, {})[c] = cell
     names = list(arrays)

@@ -21,12 +21,11 @@ import sys
 from pathlib import Path
 
 import numpy as np
-from scipy.stats import t as student_t
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from report_partial import read_parts  # noqa: E402
 
-from hkrl_edu.experiments import HexapodConfig, occupancy_entropy  # noqa: E402
+from hkrl_edu.experiments import HexapodConfig, occupancy_entropy, t_interval  # noqa: E402
 
 #: fields added to the configuration after a run started are at their defaults in that run
 DEFAULTS = {f.name: f.default for f in dataclasses.fields(HexapodConfig)}
@@ -73,8 +72,7 @@ def main(argv=None):
                 per_run = np.array([v[a:b].mean() for v in full])
                 n = len(full)
                 if n > 1:  # Student-t 95 % interval over the runs, then each run's mean
-                    ci = student_t.ppf(0.975, n - 1) * per_run.std(ddof=1) / np.sqrt(n)
-                    cells.append(f"{per_run.mean():.4f} +- {ci:.4f} ("
+                    cells.append(f"{per_run.mean():.4f} +- {t_interval(per_run):.4f} ("
                                  + " / ".join(f"{x:.4f}" for x in per_run) + ")")
                 else:
                     cells.append(f"{per_run.mean():.4f}")

@@ -41,7 +41,7 @@ from hkrl_edu.ngnet import Grid
 
 __all__ = [
     "PendulumConfig", "run_pendulum", "summarise_pendulum", "HexapodConfig", "run_hexapod",
-    "summarise_hexapod", "trial_seed", "occupancy_entropy", "load_csv",
+    "summarise_hexapod", "t_interval", "trial_seed", "occupancy_entropy", "load_csv",
     "cli_pendulum", "cli_hexapod", "cli_quickstart",
 ]
 
@@ -839,8 +839,8 @@ def _machines_used(prev: dict) -> list:
     here = dict(_machine(), platform=platform.platform())
     key = ("cpu", "numpy_simd")  # not the platform string: a kernel update changes no result
     last = machines[-1] if machines else None
-    if last is not None and last.get("cpu") != "unrecorded" and any(
-            last.get(k) != here[k] for k in key):
+    changed = last is None or any(last.get(k) != here[k] for k in key)
+    if changed and last is not None and last.get("cpu") != "unrecorded":
         import warnings
 
         warnings.warn(f"resuming on another machine ({here['cpu']}, numpy SIMD "
@@ -848,19 +848,27 @@ def _machines_used(prev: dict) -> list:
                       f"{machines[-1]['numpy_simd']}): the run continues from its checkpoints, "
                       "but its numbers will not be bitwise those of a run on one machine",
                       RuntimeWarning, stacklevel=3)
-    if last is None or any(last.get(k) != here[k] for k in key):
+    if changed:
         machines.append(here)
     return machines
+
+
+def t_interval(values) -> float:
+    """Half-width of the Student-t 95 % interval of the mean of ``values`` (0 for one value):
+    t_{0.975, n-1} s / sqrt(n), with t = 4.30 for the paper's 3 runs (not the normal 1.96)."""
+    from scipy.stats import t as student_t
+
+    values = np.asarray(values, dtype=float)
+    n = len(values)
+    return float(student_t.ppf(0.975, n - 1) * values.std(ddof=1) / np.sqrt(n)) if n > 1 else 0.0
 
 
 def summarise_hexapod(data: dict) -> dict:
     """Mean speed over runs in the first, middle and last 200-trial windows, with each run's mean.
 
     ``ci95`` is the half-width of the Student-t 95 % interval of the mean over runs
-    (t_{0.975, n-1} s / sqrt(n)): with the paper's 3 runs t = 4.30, not the normal 1.96.
+    (:func:`t_interval`).
     """
-    from scipy.stats import t as student_t
-
     out = {}
     T = data[next(iter(data))].shape[1]
     w = min(200, T)
@@ -870,10 +878,8 @@ def summarise_hexapod(data: dict) -> dict:
         res = {"windows": {}}
         for lo, hi in windows:
             per_run = np.nanmean(arr[:, lo - 1:hi], axis=1)
-            n = len(per_run)
-            ci = (float(student_t.ppf(0.975, n - 1) * per_run.std(ddof=1) / np.sqrt(n))
-                  if n > 1 else 0.0)
-            res["windows"][f"{lo}-{hi}"] = {"mean": float(per_run.mean()), "ci95": ci,
+            res["windows"][f"{lo}-{hi}"] = {"mean": float(per_run.mean()),
+                                            "ci95": t_interval(per_run),
                                             "per_run": [float(v) for v in per_run]}
         out[c] = res
     return out
