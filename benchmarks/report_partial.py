@@ -35,6 +35,12 @@ def read_parts(out: Path):
     return data, counts, done
 
 
+def interval_cell(per_run) -> str:
+    """'mean +- t-interval (run 0 / run 1 / ...)' for two or more runs' means."""
+    return (f"{np.mean(per_run):.4f} +- {t_interval(per_run):.4f} ("
+            + " / ".join(f"{v:.4f}" for v in per_run) + ")")
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("out", type=Path, help="results folder of a hexapod run")
@@ -87,8 +93,7 @@ def _report(args):
             elif n == 1:
                 cell = f"{per_run[0]:.4f} (1 run)"
             else:  # Student-t 95 % interval over the runs, then each run's mean
-                cell = (f"{per_run.mean():.4f} +- {t_interval(per_run):.4f} ("
-                        + " / ".join(f"{v:.4f}" for v in per_run) + ")")
+                cell = interval_cell(per_run)
             rows.setdefault(a, {})[c] = cell
     names = list(arrays)
     print("\n| trials | " + " | ".join(f"{c}: mean speed (m/s) +- 95% CI (each run)" for c in names)

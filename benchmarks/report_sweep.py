@@ -23,9 +23,9 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from report_partial import read_parts  # noqa: E402
+from report_partial import interval_cell, read_parts  # noqa: E402
 
-from hkrl_edu.experiments import HexapodConfig, occupancy_entropy, t_interval  # noqa: E402
+from hkrl_edu.experiments import HexapodConfig, occupancy_entropy  # noqa: E402
 
 #: fields added to the configuration after a run started are at their defaults in that run
 DEFAULTS = {f.name: f.default for f in dataclasses.fields(HexapodConfig)}
@@ -70,12 +70,7 @@ def main(argv=None):
             cells = []
             for a, b in wins:
                 per_run = np.array([v[a:b].mean() for v in full])
-                n = len(full)
-                if n > 1:  # Student-t 95 % interval over the runs, then each run's mean
-                    cells.append(f"{per_run.mean():.4f} +- {t_interval(per_run):.4f} ("
-                                 + " / ".join(f"{x:.4f}" for x in per_run) + ")")
-                else:
-                    cells.append(f"{per_run.mean():.4f}")
+                cells.append(interval_cell(per_run) if len(full) > 1 else f"{per_run.mean():.4f}")
             ents = [occupancy_entropy(v).mean() for v in counts[c].values() if v is not None]
             ent = f"{np.mean(ents):.2f}" if ents else ""
             print(f"| {_label(cfg, ref, c)} ({folder.name}) | {len(full)} | " + " | ".join(cells)

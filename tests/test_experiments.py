@@ -363,7 +363,7 @@ def test_hexapod_summary_is_a_student_t_interval_over_runs():
     assert summarise_hexapod({"rl": arr[:1]})["rl"]["windows"]["1-200"]["ci95"] == 0.0
 
 
-def test_metadata_records_the_machines_of_a_resumed_run(monkeypatch):
+def test_metadata_records_the_machines_of_a_resumed_run():
     # results are bitwise reproducible on one CPU only, so each session's machine is recorded and a
     # change of CPU or numpy SIMD level on --resume is warned about
     import warnings

@@ -12,17 +12,22 @@ ROOT = Path(__file__).resolve().parent.parent
 RUN = ROOT / "results" / "pendulum"
 
 
+def _committed(run: Path, task: str, shape: tuple):
+    """A committed run's per-trial data (both controllers, all finite), metadata and results.md."""
+    data = load_csv(run / f"{task}.csv")
+    assert {c: a.shape for c, a in data.items()} == {"rl": shape, "hk": shape}
+    assert np.isfinite(data["rl"]).all() and np.isfinite(data["hk"]).all()
+    meta = json.loads((run / f"{task}.json").read_text())
+    return data, meta, (ROOT / "docs" / "results.md").read_text()
+
+
 @pytest.mark.skipif(not (RUN / "pendulum.csv").exists(), reason="no committed Fig. 2 run")
 def test_fig2_summary_recomputes_from_csv_and_matches_docs():
-    data = load_csv(RUN / "pendulum.csv")
-    assert {c: a.shape for c, a in data.items()} == {"rl": (50, 400), "hk": (50, 400)}
-    assert np.isfinite(data["rl"]).all() and np.isfinite(data["hk"]).all()
-    meta = json.loads((RUN / "pendulum.json").read_text())
+    data, meta, doc = _committed(RUN, "pendulum", (50, 400))
     cfg = PendulumConfig(**{k: (tuple(v) if isinstance(v, list) else v)
                             for k, v in meta["config"].items()})
     summary = summarise_pendulum(data, cfg)
     assert json.loads(json.dumps(summary)) == meta["summary"]
-    doc = (ROOT / "docs" / "results.md").read_text()
     for c in ("rl", "hk"):
         for w in ("1-20", "181-200", "381-400"):
             cell = summary[c]["windows"][w]
@@ -38,13 +43,9 @@ HEX = ROOT / "results" / "hexapod"
 def test_fig4_summary_recomputes_from_csv_and_matches_docs():
     from hkrl_edu.experiments import summarise_hexapod
 
-    data = load_csv(HEX / "hexapod.csv")
-    assert {c: a.shape for c, a in data.items()} == {"rl": (3, 4000), "hk": (3, 4000)}
-    assert np.isfinite(data["rl"]).all() and np.isfinite(data["hk"]).all()
-    meta = json.loads((HEX / "hexapod.json").read_text())
+    data, meta, doc = _committed(HEX, "hexapod", (3, 4000))
     summary = summarise_hexapod(data)
     assert json.loads(json.dumps(summary)) == meta["summary"]
-    doc = (ROOT / "docs" / "results.md").read_text()
     for c in ("rl", "hk"):
         for w in ("1-200", "1801-2000", "3801-4000"):
             cell = summary[c]["windows"][w]
