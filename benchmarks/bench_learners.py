@@ -40,14 +40,13 @@ def _pendulum_loop(controller: str, B: int, steps: int):
     env = PendulumSwingUpBatch(B, cfg.params())
     learner = cfg.learner(controller, B)
     rngs = [np.random.default_rng(i) for i in range(B)]
-    rng = np.random.default_rng(123)
     obs = env.reset(rngs)
-    learner.start_trial(rng)
-    u = learner.step(obs, np.zeros(B), rng, learn=False, learn_probe=False)
+    learner.start_trial()
+    u = learner.step(obs, np.zeros(B), learn=False, learn_probe=False)
     for _ in range(steps):
         obs, r, done, info = env.step(u)
         obs_new = env.reset(rngs, rows=done) if done.any() else None
-        u = learner.step(obs, r, rng, learn_probe=~info["penalised"], new_trial=done,
+        u = learner.step(obs, r, learn_probe=~info["penalised"], new_trial=done,
                          obs_new=obs_new)
 
 
@@ -79,18 +78,17 @@ def hexapod_overhead(controller: str, steps: int, repeats: int = 3):
     cfg = HexapodConfig()
     env_only, env_learner = [], []
     for _ in range(repeats):
-        rng = np.random.default_rng(0)
         env = cfg.env()
         learner = cfg.learner(controller)
         obs, _ = env.reset(seed=1)
-        learner.start_trial(rng)
-        u = learner.step(obs[None].astype(float), np.zeros(1), rng, learn=False)
+        learner.start_trial()
+        u = learner.step(obs[None].astype(float), np.zeros(1), learn=False)
         actions = []
         t = time.perf_counter()
         for _ in range(steps):
             actions.append(u[0])
             o, r, _, _, _ = env.step(u[0])
-            u = learner.step(o[None].astype(float), np.array([r]), rng)
+            u = learner.step(o[None].astype(float), np.array([r]))
         env_learner.append(time.perf_counter() - t)
         env.close()
 

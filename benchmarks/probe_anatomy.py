@@ -33,12 +33,11 @@ from __future__ import annotations
 
 import argparse
 import json
-import pickle
 from pathlib import Path
 
 import numpy as np
 
-from hkrl_edu.experiments import HexapodConfig, trial_seed
+from hkrl_edu.experiments import HexapodConfig, checkpoint_rows, trial_seed
 from hkrl_edu.hexapod import AXIS_LIMITS, tripod_gait
 
 EVAL_RUN = 10_000  # a run index no experiment uses: evaluation reset states differ from training's
@@ -49,23 +48,22 @@ def load(ckpt: Path):
     fields = json.loads(cfg_path.read_text())
     fields["controllers"] = tuple(fields["controllers"])
     cfg = HexapodConfig(**fields)
-    controller = ckpt.stem.rsplit("_", 1)[0]
-    ck = pickle.loads(ckpt.read_bytes())
+    controller = ckpt.stem.split("_", 1)[0]
+    run, row = next(iter(checkpoint_rows(ckpt).items()))  # the first run of the job
     learner = cfg.learner(controller)
-    learner.set_state(ck["learner"])
-    return cfg, controller, learner, ck["trial"]
+    learner.set_state(row["learner"])
+    return cfg, controller, learner, row["trial"]
 
 
 def evaluate(cfg, learner, trials: int, seed: int = 0, learn: bool = True):
-    rng = np.random.default_rng(seed)
     env = cfg.env()
     rows = []
     try:
         for k in range(trials):
             obs, _ = env.reset(seed=trial_seed(cfg.seed, EVAL_RUN, k))
             obs = obs.astype(float)[None]
-            learner.start_trial(rng)
-            u = learner.step(obs, np.zeros(1), rng, learn=False, learn_probe=False)
+            learner.start_trial()
+            u = learner.step(obs, np.zeros(1), learn=False, learn_probe=False)
             A, P, S, U, TH, OM = [], [], [], [], [], []
             truncated = False
             while not truncated:
@@ -78,7 +76,7 @@ def evaluate(cfg, learner, trials: int, seed: int = 0, learn: bool = True):
                 obs = o.astype(float)[None]
                 TH.append(obs[0, :12])
                 OM.append(obs[0, 12:24])
-                u = learner.step(obs, np.array([r]), rng, learn=learn, learn_probe=learn)
+                u = learner.step(obs, np.array([r]), learn=learn, learn_probe=learn)
             rows.append(_metrics(np.array(A), np.array(P), np.array(S), np.array(U), np.array(TH),
                                  np.array(OM), info["mean_speed"], cfg.control_hz))
     finally:

@@ -11,27 +11,24 @@ done per job, mean speed over 200-trial windows, and the occupancy entropy of th
 from __future__ import annotations
 
 import argparse
-import pickle
 from pathlib import Path
 
 import numpy as np
 
-from hkrl_edu.experiments import CONTROLLERS, occupancy_entropy, t_interval
+from hkrl_edu.experiments import CONTROLLERS, checkpoint_rows, occupancy_entropy, t_interval
 from hkrl_edu.plotting import plot_hexapod
 
 
 def read_parts(out: Path):
+    """Per controller and run: the values up to the last checkpoint, the occupancy counts, and the
+    trials done per run (``controller_run``)."""
     data, counts, done = {}, {}, {}
     for ck_path in sorted((out / "parts").glob("*.ckpt")):
-        name = ck_path.stem
-        controller, run = name.rsplit("_", 1)
-        ck = pickle.loads(ck_path.read_bytes())
-        with open(out / "parts" / f"{name}.csv", "rb") as fh:
-            text = fh.read(ck["csv_offset"]).decode()
-        vals = [float(line.split(",")[3]) for line in text.strip().splitlines()[1:]]
-        data.setdefault(controller, {})[int(run)] = np.array(vals)
-        counts.setdefault(controller, {})[int(run)] = ck.get("counts")
-        done[name] = len(vals)
+        controller = ck_path.stem.split("_", 1)[0]
+        for run, row in checkpoint_rows(ck_path).items():
+            data.setdefault(controller, {})[int(run)] = np.array(row["values"])
+            counts.setdefault(controller, {})[int(run)] = row.get("counts")
+            done[f"{controller}_{run}"] = len(row["values"])
     return data, counts, done
 
 

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from hkrl_edu._streams import RowStreams
 from hkrl_edu.actor_critic import ActorCritic
 from hkrl_edu.homeokinesis import HomeokineticController, motor_command
 from hkrl_edu.ngnet import Grid, wrap_angle
@@ -84,6 +85,11 @@ class HexapodSensors:
 class Learner:
     """A batch of actor-critic learners with a coloured-noise (``rl``) or homeokinetic (``hk``) probe.
 
+    Rows are independent experiments: each has its own random stream (the coloured noise for
+    ``rl``, the sensor noise for ``hk``), and a trial boundary in one row touches no other row, so
+    a row's numbers do not depend on the batch it shares (shared/DESIGN.md, "Randomness and
+    batches"; tests/test_experiments.py checks batches of 1, 3 and 8 against each other).
+
     Parameters
     ----------
     controller : {"rl", "hk"}
@@ -101,10 +107,15 @@ class Learner:
         Correlation time of the coloured noise (``rl``).
     hk : dict
         Keyword arguments of :class:`~hkrl_edu.homeokinesis.HomeokineticController` (``hk``).
+    seeds : sequence of B seeds (int or SeedSequence), optional
+        Row i's random stream is ``numpy.random.default_rng(seeds[i])``; default ``range(B)``.
+    block : int, default 1000
+        Standard-normal draws per generator call and row (performance only; see
+        :class:`~hkrl_edu._streams.RowStreams`).
     """
 
     def __init__(self, controller: str, grid: Grid, sensors, batch: int, *, ac: dict | None = None,
-                 tau_n: float = 0.1, hk: dict | None = None):
+                 tau_n: float = 0.1, hk: dict | None = None, seeds=None, block: int = 1000):
         if controller not in CONTROLLERS:
             raise ValueError(f"controller must be one of {CONTROLLERS}, got {controller!r}")
         self.controller = controller
@@ -116,20 +127,30 @@ class Learner:
         if controller == "rl":
             self.noise = ColouredNoise(self.out_shape, dt=self.ac.dt, tau_n=tau_n)
             self.hk = None
+            size = m
         else:
             self.noise = None
             self.hk = HomeokineticController(sensors.n_sensors, m, (self.batch,), **(hk or {}))
+            size = sensors.n_sensors if self.hk.sensor_noise > 0 else 0
+        seeds = range(self.batch) if seeds is None else list(seeds)
+        if len(seeds) != self.batch:
+            raise ValueError(f"seeds must hold one seed per row ({self.batch}), got {len(seeds)}")
+        self.streams = RowStreams(seeds, size, block)
         self.u_prev = np.zeros(self.out_shape)  # normalised command of the previous step
 
-    def _probe(self, obs, rng, learn_probe):
+    def _draw(self, rows=None):
+        """The next standard normals of each row's stream, (B, m) for rl or (B, n) for hk."""
+        return self.streams.draw(rows) if self.streams.size else None
+
+    def _probe(self, obs, learn_probe):
         if self.noise is not None:
-            return self.noise.step(rng)
+            return self.noise.step(N=self._draw().reshape(self.out_shape))
         u_prev = self.u_prev.reshape(self.batch, -1)
-        K = self.hk.step(self.sensors.hk_input(obs), u_prev=u_prev, learn=learn_probe, rng=rng)
+        K = self.hk.step(self.sensors.hk_input(obs), u_prev=u_prev, learn=learn_probe,
+                         noise=self._draw())
         return K.reshape(self.out_shape)
 
-    def step(self, obs, reward, rng: np.random.Generator, *, learn=True, learn_probe=True,
-             new_trial=None, obs_new=None):
+    def step(self, obs, reward, *, learn=True, learn_probe=True, new_trial=None, obs_new=None):
         """Learn from the transition that ended in ``obs`` and return the next command.
 
         Parameters
@@ -138,16 +159,15 @@ class Learner:
             The state reached, x_t.
         reward : ndarray, shape (B,)
             r_t for reaching it.
-        rng : Generator
-            Source of the coloured noise.
         learn, learn_probe : bool or bool array (B,)
             Whether the actor-critic / the homeokinetic controller learn from this transition (the
             experiments freeze the probe's learning in the over-rotation penalty second).
         new_trial : bool array (B,), optional
             Rows whose trial ends with ``obs``: after learning from it, their histories are cleared
-            and their next command is computed on ``obs_new`` (the new trial's first state).
+            and their next command is computed on ``obs_new`` (the new trial's first state). The
+            other rows are not touched by this.
         obs_new : ndarray, shape (B, obs_dim), optional
-            Observation to act on (defaults to ``obs``).
+            Observation to act on in the ``new_trial`` rows (defaults to ``obs``).
 
         Returns
         -------
@@ -155,35 +175,55 @@ class Learner:
             Normalised command u_t in (-1, 1) (Eq. 1 or 5).
         """
         b, V, _ = self.ac.observe(self.sensors.net_input(obs), reward, learn=learn)
-        probe = self._probe(obs, rng, learn_probe)
+        probe = self._probe(obs, learn_probe)
         if new_trial is not None and np.asarray(new_trial).any():
             rows = np.asarray(new_trial, dtype=bool)
-            self.start_trial(rng, rows)
             obs_act = obs if obs_new is None else obs_new
-            # features and probe on the new trial's first state; nothing is learned here
-            b, V, _ = self.ac.observe(self.sensors.net_input(obs_act), reward, learn=False)
-            if self.hk is not None:
-                probe = self.hk.step(self.sensors.hk_input(obs_act),
-                                     u_prev=self.u_prev.reshape(self.batch, -1),
-                                     learn=False, rng=rng).reshape(self.out_shape)
-            else:
-                probe = self.noise.value
+            b, V, probe = self._begin_trial(rows, obs_act, b, V, probe)
         # Eq. (1) for the noise probe, Eq. (5) for the homeokinetic one
         u = self.ac.act(b, V, probe, command_fn=None if self.hk is None else motor_command)
         self.u_prev = u
         return u
 
-    def start_trial(self, rng: np.random.Generator, rows=None):
+    def _begin_trial(self, rows, obs, b, V, probe):
+        """Features, value and probe of the new trials' first states, in ``rows`` only.
+
+        Nothing is learned; the weights used are those after this step's update, which in the
+        rows given is the last update of the trial just ended.
+        """
+        self.ac.reset_history(rows)
+        # observe with learn=False changes no state: features and value only
+        b_new, V_new, _ = self.ac.observe(self.sensors.net_input(obs), np.zeros(self.batch),
+                                          learn=False)
+        fr = rows.reshape(rows.shape + (1,) * (b.ndim - 1))
+        b = np.where(fr, b_new, b)
+        V = np.where(rows, V_new, V)
+        pr = rows.reshape(rows.shape + (1,) * (probe.ndim - 1))
+        if self.hk is not None:
+            K = self.hk.begin_trial(self.sensors.hk_input(obs), rows, noise=self._draw(rows))
+            probe = np.where(pr, K.reshape(self.out_shape), probe)
+        else:
+            idx = np.flatnonzero(rows)
+            N = self._draw(rows)[idx].reshape((len(idx),) + self.out_shape[1:])
+            probe = np.where(pr, self.noise.reset(rows=rows, N=N), probe)
+        return b, V, probe
+
+    def start_trial(self, rows=None):
         """Clear the one-step histories of ``rows`` (all if None); redraw their noise."""
         self.ac.reset_history(rows)
         if self.hk is not None:
             self.hk.reset_history(rows)
         else:
-            self.noise.reset(rng, rows)
+            r = np.ones(self.batch, dtype=bool) if rows is None else np.asarray(rows, dtype=bool)
+            idx = np.flatnonzero(r)
+            N = self._draw(r)[idx].reshape((len(idx),) + self.out_shape[1:])
+            self.noise.reset(rows=r if rows is not None else None,
+                             N=N if rows is not None else N.reshape(self.out_shape))
 
     # -- checkpoints ----------------------------------------------------------------------------
     def get_state(self) -> dict:
-        state = {"ac": self.ac.get_state(), "u_prev": self.u_prev.copy()}
+        state = {"ac": self.ac.get_state(), "u_prev": self.u_prev.copy(),
+                 "streams": self.streams.get_state()}
         if self.hk is not None:
             state["hk"] = self.hk.get_state()
         else:
@@ -193,6 +233,8 @@ class Learner:
     def set_state(self, state: dict) -> None:
         self.ac.set_state(state["ac"])
         self.u_prev = np.array(state["u_prev"])
+        if "streams" in state:  # checkpoints made before per-row streams have none
+            self.streams.set_state(state["streams"])
         if self.hk is not None:
             self.hk.set_state(state["hk"])
         else:

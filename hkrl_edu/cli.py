@@ -64,6 +64,9 @@ def build_parser() -> argparse.ArgumentParser:
                                           "notebook section)",
                        description="Print the registry of the paper's equations.")
     p.add_argument("--markdown", action="store_true", help="as a markdown table")
+    p.add_argument("--update-map", action="store_true",
+                   help="developers: regenerate hkrl_edu/equation_map.json (the test and notebook "
+                        "columns) from the source checkout's tests/ and notebooks/")
 
     p = sub.add_parser("pendulum", help="reproduce Fig. 2: pendulum swing-up, rl vs hk",
                        description="Reproduce the paper's Fig. 2 (pendulum swing-up). Writes "
@@ -83,6 +86,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", type=Path, default=Path("runs/quickstart"), help="results folder")
     p.add_argument("--seed", type=_nonneg_int, default=0, help="root seed")
     p.add_argument("--workers", type=_positive_int, default=2, help="worker processes")
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--resume", action="store_true",
+                   help="continue an interrupted quickstart in --out")
+    g.add_argument("--force", action="store_true",
+                   help="overwrite the results already in --out")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
 
     p = sub.add_parser("video", help="render a GIF of a pendulum or hexapod",
@@ -132,6 +140,9 @@ def _dispatch(args) -> int | None:
     if args.command == "equations":
         from hkrl_edu import equations
 
+        if args.update_map:
+            print(f"wrote {equations.write_map()}")
+            return 0
         print(equations.table(markdown=args.markdown))
         return 0
     if args.command in ("pendulum", "hexapod", "quickstart"):

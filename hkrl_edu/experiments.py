@@ -36,12 +36,14 @@ from pathlib import Path
 
 import numpy as np
 
+from hkrl_edu._streams import row_seed
 from hkrl_edu.agents import CONTROLLERS, Learner, PendulumSensors
 from hkrl_edu.ngnet import Grid
 
 __all__ = [
     "PendulumConfig", "run_pendulum", "summarise_pendulum", "HexapodConfig", "run_hexapod",
     "summarise_hexapod", "t_interval", "trial_seed", "occupancy_entropy", "load_csv",
+    "checkpoint_rows",
     "cli_pendulum", "cli_hexapod", "cli_quickstart",
 ]
 
@@ -67,7 +69,7 @@ class PendulumConfig:
     experiments: int = 50          #: independent experiments per controller (paper: 50)
     trials: int = 400              #: trials per experiment (paper: 400)
     seed: int = 0                  #: root seed; experiment e uses SeedSequence(seed, spawn_key=(e,))
-    batch_size: int = 50           #: experiments per vectorised job (configuration, not workers)
+    batch_size: int = 50           #: experiments per vectorised job: speed only, not the results
     controllers: tuple = ("rl", "hk")  #: which probes to run
     checkpoint_steps: int = 2000   #: control steps between checkpoints
     # -- task (paper Fig. 2 caption; Doya 2000) --
@@ -122,7 +124,10 @@ class PendulumConfig:
 
         return PendulumParams(m=self.m, g=self.g, l=self.l, mu=self.mu, u_max=self.u_max)
 
-    def learner(self, controller: str, batch: int) -> Learner:
+    def learner(self, controller: str, batch: int, seeds=None) -> Learner:
+        """The learners of ``batch`` experiments; ``seeds`` their streams (row_seed by default)."""
+        if seeds is None:
+            seeds = [row_seed(self.seed, e, CONTROLLERS.index(controller)) for e in range(batch)]
         grid = Grid.pendulum(self.n_grid, self.omega_max, self.width_factor)
         ac = dict(dt=self.dt, tau=self.tau, eta_A=self.eta_A, eta_C=self.eta_C,
                   sigma0=self.sigma0, V0=self.V0, V1=self.V1, kappa=self.kappa)
@@ -131,15 +136,12 @@ class PendulumConfig:
         if self.hk_mode == "robust":
             hk["lambda_R"] = self.lambda_R
         return Learner(controller, grid, PendulumSensors(self.hk_omega_scale), batch, ac=ac,
-                       tau_n=self.tau_n, hk=hk)
+                       tau_n=self.tau_n, hk=hk, seeds=seeds)
 
     def jobs(self):
-        """(controller, batch index, first experiment, batch size) for every job."""
-        out = []
-        for c in self.controllers:
-            for k, start in enumerate(range(0, self.experiments, self.batch_size)):
-                out.append((c, k, start, min(self.batch_size, self.experiments - start)))
-        return out
+        """(controller, first experiment, batch size) for every job."""
+        return [(c, start, size) for c in self.controllers
+                for start, size in batch_ranges(self.experiments, self.batch_size)]
 
 
 def config_from_overrides(cls, base: dict, overrides: list[str]):
@@ -153,18 +155,25 @@ def config_from_overrides(cls, base: dict, overrides: list[str]):
         if key not in fields:
             raise ValueError(f"--set: unknown field {key!r}; fields are {sorted(fields)}")
         default = fields[key].default
-        if text.lower() == "none":
-            kw[key] = None
-        elif isinstance(default, bool):
-            kw[key] = text.lower() in ("1", "true", "yes")
-        elif isinstance(default, int) and not isinstance(default, bool):
-            kw[key] = int(text)
-        elif isinstance(default, float) or default is None:
-            kw[key] = float(text)
-        elif isinstance(default, tuple):
-            kw[key] = tuple(t for t in text.split(",") if t)
-        else:
-            kw[key] = text
+        kind = type(default).__name__ if default is not None else "float or None"
+        try:
+            if text.lower() == "none":
+                kw[key] = None
+            elif isinstance(default, bool):
+                if text.lower() not in ("1", "true", "yes", "0", "false", "no"):
+                    raise ValueError(text)
+                kw[key] = text.lower() in ("1", "true", "yes")
+            elif isinstance(default, int):
+                kw[key] = int(text)
+            elif isinstance(default, float) or default is None:
+                kw[key] = float(text)
+            elif isinstance(default, tuple):
+                kw[key] = tuple(t for t in text.split(",") if t)
+            else:
+                kw[key] = text
+        except ValueError:
+            raise ValueError(f"--set {key}: expected a value of type {kind} "
+                             f"(default {default!r}), got {text!r}") from None
     return cls(**kw)
 
 
@@ -235,6 +244,10 @@ def prepare_out(out: Path, resume: bool, force: bool, task: str) -> Path:
     return out
 
 
+#: Config fields that change the speed of a run, never its numbers: a run may resume with others.
+_SPEED_ONLY = ("batch_size",)
+
+
 def _check_resume_config(out: Path, task: str, cfg) -> None:
     """Refuse to resume with another configuration.
 
@@ -248,8 +261,8 @@ def _check_resume_config(out: Path, task: str, cfg) -> None:
         return
     theirs = json.loads(path.read_text())
     defaults = {f.name: _jsonable(f.default) for f in dataclasses.fields(cfg)}
-    differ = sorted(k for k in set(mine) | set(theirs)
-                    if (theirs[k] if k in theirs else defaults.get(k)) != mine.get(k, object()))
+    differ = sorted(k for k in set(mine) | set(theirs) if k not in _SPEED_ONLY
+                    and (theirs[k] if k in theirs else defaults.get(k)) != mine.get(k, object()))
     if differ:
         raise ValueError(f"--resume: the configuration differs from the one in {path} "
                          f"(fields {differ}); use the same options, or --force to start again")
@@ -396,7 +409,8 @@ def run_jobs(func, jobs: list, out: Path, total_rows: int, *, executor=None, wor
 
 
 def _job_name(job) -> str:
-    return f"{job[1]}_{job[2]}"
+    """``<controller>_<first>-<last>``: the job (cfg, controller, start, size, ...)'s rows."""
+    return f"{job[1]}_{job[2]}-{job[2] + job[3] - 1}"
 
 
 def merge_parts(out: Path, task: str, header: str, jobs: list) -> Path:
@@ -440,88 +454,187 @@ def load_csv(path) -> dict:
 
 
 # ==============================================================================================
+# row checkpoints: a job's state kept per experiment/run, so that --resume works with any batching
+# ==============================================================================================
+def slice_row(tree, i: int):
+    """Row ``i`` of a state tree (dicts and lists of arrays, every array and list batch-first)."""
+    if isinstance(tree, dict):
+        return {k: slice_row(v, i) for k, v in tree.items()}
+    if isinstance(tree, list):
+        return tree[i:i + 1]  # a list of per-row objects stays a list (of one)
+    return np.array(tree[i], copy=True)
+
+
+def stack_rows(rows: list):
+    """The inverse of :func:`slice_row`: a batch state tree from a list of row trees."""
+    first = rows[0]
+    if isinstance(first, dict):
+        return {k: stack_rows([r[k] for r in rows]) for k in first}
+    if isinstance(first, list):
+        return [obj for r in rows for obj in r]  # per-row objects (generator states)
+    return np.stack([np.asarray(r) for r in rows])
+
+
+def write_row_checkpoint(path: Path, rows: dict) -> None:
+    """Write ``{index: row state}`` atomically (one file per job)."""
+    atomic_write(path, pickle.dumps({"rows": rows}, protocol=pickle.HIGHEST_PROTOCOL))
+
+
+def read_row_checkpoints(parts: Path, controller: str) -> dict:
+    """Every row state of ``controller`` found in ``parts/<controller>_*.ckpt``, by index.
+
+    A row saved by several files (the run was resumed with another batch_size) is taken from the
+    most advanced one (largest ``progress``), which continues the others.
+    """
+    best = {}
+    for f in sorted(Path(parts).glob(f"{controller}_*.ckpt")):
+        ck = pickle.loads(f.read_bytes())
+        for idx, row in ck.get("rows", {}).items():
+            if idx not in best or row["progress"] > best[idx]["progress"]:
+                best[idx] = row
+    return best
+
+
+def checkpoint_rows(path) -> dict:
+    """The rows of a job checkpoint ``parts/<job>.ckpt``, by experiment/run index.
+
+    Each row holds ``trial`` (finished trials), ``values`` (the metric of each finished trial, in
+    order, as the CSV has it), ``learner`` (that row's learner state) and, for the hexapod,
+    ``counts`` (occupancy). Reads both this format and the one-run-per-file checkpoints of runs
+    made before batch-invariant jobs (their CSV part is read up to the checkpoint's offset).
+    """
+    path = Path(path)
+    ck = pickle.loads(path.read_bytes())
+    if "rows" in ck:
+        return {idx: dict(row, values=[float(ln.split(",")[3]) for ln in row["lines"]])
+                for idx, row in ck["rows"].items()}
+    with open(path.with_suffix(".csv"), "rb") as fh:  # the earlier format: one run per file
+        text = fh.read(ck["csv_offset"]).decode()
+    values = [float(line.split(",")[3]) for line in text.strip().splitlines()[1:]]
+    index = int(path.stem.rsplit("_", 1)[1])
+    return {index: {"trial": ck.get("trial", len(values)), "values": values,
+                    "learner": ck.get("learner"), "counts": ck.get("counts")}}
+
+
+def batch_ranges(n: int, batch_size: int) -> list:
+    """(start, size) of the batches of ``n`` rows, ``batch_size`` at a time."""
+    return [(start, min(batch_size, n - start)) for start in range(0, n, batch_size)]
+
+
+def _job_part(out, controller: str, start: int, size: int) -> tuple:
+    name = f"{controller}_{start}-{start + size - 1}"
+    return Path(out) / "parts" / f"{name}.csv", Path(out) / "parts" / f"{name}.ckpt"
+
+
+def _restart_part(part_path: Path, header: str, lines: list) -> CsvPart:
+    """A job's CSV part holding exactly ``lines`` (the restored rows' finished trials)."""
+    atomic_write(part_path, ("\n".join([header] + lines) + "\n").encode() if lines
+                 else (header + "\n").encode())
+    return CsvPart(part_path, header, part_path.stat().st_size)
+
+
+# ==============================================================================================
 # Fig. 2: the pendulum
 # ==============================================================================================
 PENDULUM_HEADER = "controller,experiment,trial,t_up"
 
 
-def _pendulum_rngs(cfg: PendulumConfig, controller: str, batch_index: int, start: int, size: int):
+def _pendulum_resets(cfg: PendulumConfig, start: int, size: int) -> list:
     # experiment e's start angles: SeedSequence(seed, spawn_key=(e,)); the same for both
     # controllers, so rl and hk see the same sequence of initial states (a paired comparison)
-    resets = [np.random.default_rng(np.random.SeedSequence(cfg.seed, spawn_key=(start + i,)))
-              for i in range(size)]
-    cid = CONTROLLERS.index(controller)
-    batch = np.random.default_rng(np.random.SeedSequence(cfg.seed,
-                                                         spawn_key=(2**20 + batch_index, cid)))
-    return resets, batch
+    return [np.random.default_rng(np.random.SeedSequence(cfg.seed, spawn_key=(start + i,)))
+            for i in range(size)]
 
 
-def pendulum_job(cfg: PendulumConfig, controller: str, batch_index: int, start: int, size: int,
-                 out: str, resume: bool, stop_after_steps: int | None = None) -> str:
-    """Run one vectorised batch of pendulum experiments; returns the CSV part's path.
+_PENDULUM_ENV_ROW = ("steps", "steps_up", "over_rotated", "penalty_left")
+
+
+def _pendulum_env_rows(env, i: int) -> dict:
+    return {"y": env._y[:, i].copy(), **{k: getattr(env, k)[i].copy() for k in _PENDULUM_ENV_ROW}}
+
+
+def _set_pendulum_env_row(env, i: int, row: dict) -> None:
+    env._y[:, i] = row["y"]
+    for k in _PENDULUM_ENV_ROW:
+        getattr(env, k)[i] = row[k]
+
+
+def pendulum_job(cfg: PendulumConfig, controller: str, start: int, size: int, out: str,
+                 resume: bool, stop_after_steps: int | None = None) -> str:
+    """Run experiments ``start .. start + size - 1`` of one controller as one vectorised batch.
+
+    Returns the CSV part's path. Each experiment's numbers depend only on the configuration, the
+    seed and its index (not on ``size``): its start angles, its learner streams and its state are
+    its own. The checkpoint holds every row's state separately (with the CSV lines of its finished
+    trials), so ``--resume`` continues a run whatever ``batch_size`` it is given.
 
     ``stop_after_steps`` interrupts the job (``KeyboardInterrupt``) after that many control steps,
     right after a checkpoint; the tests use it to stand in for a killed run.
     """
     from hkrl_edu.pendulum import PendulumSwingUpBatch
 
-    name = _job_name((cfg, controller, batch_index))
-    part_path = Path(out) / "parts" / f"{name}.csv"
-    ckpt_path = Path(out) / "parts" / f"{name}.ckpt"
+    part_path, ckpt_path = _job_part(out, controller, start, size)
+    cid = CONTROLLERS.index(controller)
+    index = list(range(start, start + size))
     env = PendulumSwingUpBatch(size, cfg.params(), dt=cfg.dt, trial_duration=cfg.trial_duration,
                                penalty_duration=cfg.penalty_duration, theta_limit=cfg.theta_limit)
-    learner = cfg.learner(controller, size)
-    resets, rng = _pendulum_rngs(cfg, controller, batch_index, start, size)
+    learner = cfg.learner(controller, size, seeds=[row_seed(cfg.seed, e, cid) for e in index])
+    resets = _pendulum_resets(cfg, start, size)
+    # a fresh start for every row; rows with a checkpoint then take their saved state
+    trial = np.zeros(size, dtype=int)
+    progress = np.zeros(size, dtype=np.int64)  # each row's control steps so far
+    lines = [[] for _ in index]
+    obs = env.reset(resets)
+    learner.start_trial()
+    u = learner.step(obs, np.zeros(size), learn=False, learn_probe=False)
+    saved = read_row_checkpoints(Path(out) / "parts", controller) if resume else {}
+    if any(e in saved for e in index):
+        state = learner.get_state()
+        rows = [slice_row(state, i) for i in range(size)]
+        for i, e in enumerate(index):
+            if e in saved:
+                row = saved[e]
+                rows[i] = row["learner"]
+                _set_pendulum_env_row(env, i, row["env"])
+                _set_rng_state(resets[i], row["reset_rng"])
+                trial[i], u[i], progress[i] = row["trial"], row["u"], row["progress"]
+                lines[i] = list(row["lines"])
+        learner.set_state(stack_rows(rows))
+    if np.all(trial >= cfg.trials):
+        _restart_part(part_path, PENDULUM_HEADER, [ln for rl in lines for ln in rl]).close()
+        return str(part_path)
+    csv = _restart_part(part_path, PENDULUM_HEADER, [ln for rl in lines for ln in rl])
 
-    ck = None
-    if resume and ckpt_path.exists():
-        ck = pickle.loads(ckpt_path.read_bytes())
-        if ck["finished"]:
-            return str(part_path)
-    if ck is None:
-        csv = CsvPart(part_path, PENDULUM_HEADER, None)
-        trial = np.zeros(size, dtype=int)
-        obs = env.reset(resets)
-        learner.start_trial(rng)
-        u = learner.step(obs, np.zeros(size), rng, learn=False, learn_probe=False)
-        steps = 0
-    else:
-        csv = CsvPart(part_path, PENDULUM_HEADER, ck["csv_offset"])
-        for k, v in ck["env"].items():
-            setattr(env, k, v)
-        learner.set_state(ck["learner"])
-        _set_rng_state(rng, ck["rng"])
-        for r_, s_ in zip(resets, ck["resets"]):
-            _set_rng_state(r_, s_)
-        trial, u, steps = ck["trial"], ck["u"], ck["steps"]
+    def checkpoint():
+        csv.flush()
+        state = learner.get_state()
+        write_row_checkpoint(ckpt_path, {
+            e: {"progress": int(progress[i]), "trial": int(trial[i]), "u": u[i].copy(),
+                "lines": list(lines[i]), "learner": slice_row(state, i),
+                "env": _pendulum_env_rows(env, i), "reset_rng": _rng_state(resets[i])}
+            for i, e in enumerate(index)})
 
-    def checkpoint(finished=False):
-        offset = csv.flush()
-        state = {"finished": finished, "csv_offset": offset, "trial": trial.copy(), "u": u.copy(),
-                 "steps": steps, "learner": learner.get_state(), "rng": _rng_state(rng),
-                 "resets": [_rng_state(r_) for r_ in resets],
-                 "env": {k: (v.copy() if isinstance(v, np.ndarray) else v)
-                         for k, v in vars(env).items()
-                         if isinstance(v, (np.ndarray, float, int, np.generic))}}
-        atomic_write(ckpt_path, pickle.dumps(state, protocol=pickle.HIGHEST_PROTOCOL))
-
+    steps = 0
     try:
         while np.any(trial < cfg.trials):
             _check_stop()
             obs, r, done, info = env.step(u)
             steps += 1
+            progress += 1
             fin = done & (trial < cfg.trials)
             for i in np.flatnonzero(fin):
-                csv.write(f"{controller},{start + i},{trial[i] + 1},{info['t_up'][i]:.2f}")
+                line = f"{controller},{start + i},{trial[i] + 1},{info['t_up'][i]:.2f}"
+                csv.write(line)
+                lines[i].append(line)
             trial[fin] += 1
             obs_new = env.reset(resets, rows=done) if done.any() else None
-            u = learner.step(obs, r, rng, learn=True, learn_probe=~info["penalised"],
+            u = learner.step(obs, r, learn=True, learn_probe=~info["penalised"],
                              new_trial=done, obs_new=obs_new)
             if steps % cfg.checkpoint_steps == 0:
                 checkpoint()
                 if stop_after_steps is not None and steps >= stop_after_steps:
                     raise KeyboardInterrupt(f"stopped after {steps} steps (test)")
-        checkpoint(finished=True)
+        checkpoint()
     finally:
         csv.close()
     return str(part_path)
@@ -532,7 +645,7 @@ def run_pendulum(cfg: PendulumConfig, out, *, executor=None, workers: int = 1,
     """Run Fig. 2 as configured; write CSV, JSON and figure to ``out``; return the summary."""
     out = prepare_out(Path(out), resume, force, "pendulum")
     _check_resume_config(out, "pendulum", cfg)
-    jobs = [(cfg, c, k, start, size) for c, k, start, size in cfg.jobs()]
+    jobs = [(cfg, c, start, size) for c, start, size in cfg.jobs()]
     t0 = time.time()
     prev_wall = 0.0
     meta_path = out / "pendulum.json"
@@ -593,6 +706,7 @@ class HexapodConfig:
     trials: int = 4000             #: trials per run (paper: 4000)
     seed: int = 0                  #: root seed; trial k of run r starts from SeedSequence(seed, (r, k))
     controllers: tuple = ("rl", "hk")  #: which probes to run
+    batch_size: int = 5            #: runs per job, one batched learner: speed only, not the results
     checkpoint_trials: int = 5     #: trials between checkpoints
     no_restart: bool = False       #: one continuous run: the robot is never reset between trials
     # -- task --
@@ -625,7 +739,8 @@ class HexapodConfig:
     def __post_init__(self):
         from hkrl_edu._validate import check_int, check_positive
 
-        for name in ("runs", "trials", "checkpoint_trials", "physics_hz", "control_hz"):
+        for name in ("runs", "trials", "batch_size", "checkpoint_trials", "physics_hz",
+                     "control_hz"):
             check_int(name, getattr(self, name), lo=1)
         check_int("seed", self.seed, lo=0)
         check_int("n_grid", self.n_grid, lo=2)
@@ -635,7 +750,8 @@ class HexapodConfig:
         if self.hk_timing not in ("lpz", "paper"):
             raise ValueError(f"hk_timing must be 'lpz' or 'paper', got {self.hk_timing!r}")
 
-    def learner(self, controller: str) -> Learner:
+    def learner(self, controller: str, batch: int = 1, seeds=None) -> Learner:
+        """The learners of ``batch`` runs; ``seeds`` their streams (row_seed of runs 0.. by default)."""
         from hkrl_edu.agents import HexapodSensors
         from hkrl_edu.hexapod import AXIS_LIMITS
 
@@ -647,8 +763,10 @@ class HexapodConfig:
                   timing=self.hk_timing)
         if self.hk_mode == "robust":
             hk["lambda_R"] = self.lambda_R
-        return Learner(controller, grid, HexapodSensors(AXIS_LIMITS), 1, ac=ac, tau_n=self.tau_n,
-                       hk=hk)
+        if seeds is None:
+            seeds = [row_seed(self.seed, r, CONTROLLERS.index(controller)) for r in range(batch)]
+        return Learner(controller, grid, HexapodSensors(AXIS_LIMITS), batch, ac=ac,
+                       tau_n=self.tau_n, hk=hk, seeds=seeds)
 
     def env(self):
         from hkrl_edu.hexapod import HexapodEnv
@@ -657,8 +775,9 @@ class HexapodConfig:
                           trial_duration=self.trial_duration, no_restart=self.no_restart)
 
     def jobs(self):
-        """(controller, run index) for every job, run-major so that rl and hk progress together."""
-        return [(c, r) for r in range(self.runs) for c in self.controllers]
+        """(controller, first run, batch size) for every job, so that rl and hk progress together."""
+        return [(c, start, size) for start, size in batch_ranges(self.runs, self.batch_size)
+                for c in self.controllers]
 
 
 HEXAPOD_HEADER = "controller,run,trial,mean_speed"
@@ -695,84 +814,109 @@ def occupancy_entropy(counts) -> np.ndarray:
     return h
 
 
-def hexapod_job(cfg: HexapodConfig, controller: str, run: int, out: str, resume: bool,
-                stop_after_trials: int | None = None) -> str:
-    """Run one hexapod run of one controller; returns the CSV part's path.
+def hexapod_job(cfg: HexapodConfig, controller: str, start: int, size: int, out: str,
+                resume: bool, stop_after_trials: int | None = None) -> str:
+    """Run runs ``start .. start + size - 1`` of one controller as one batched learner.
 
-    Checkpoints hold the learner, its noise generator, the occupancy counts and the CSV offset at a
-    trial boundary.  Every trial starts from ``env.reset(seed=trial_seed(...))``, which is bitwise
-    independent of the env's history, so a resumed run equals an uninterrupted one.  With
-    ``no_restart`` the robot is never reset, so a resume cannot be exact and is refused.
+    Returns the CSV part's path. Each run has its own PyBullet client (one HexapodEnv per run), its
+    own learner row and stream, and its trials start from ``env.reset(seed=trial_seed(...))``, which
+    is bitwise independent of the env's history: a run's numbers do not depend on the runs it
+    shares the batch with, and a resumed run equals an uninterrupted one. Checkpoints, at trial
+    boundaries, hold each run's learner row, occupancy counts and CSV lines separately, so a run
+    may resume with another ``batch_size``. With ``no_restart`` the robot is never reset, so a
+    resume cannot be exact and is refused.
     """
-    name = _job_name((cfg, controller, run))
-    part_path = Path(out) / "parts" / f"{name}.csv"
-    ckpt_path = Path(out) / "parts" / f"{name}.ckpt"
-    learner = cfg.learner(controller)
+    part_path, ckpt_path = _job_part(out, controller, start, size)
     cid = CONTROLLERS.index(controller)
-    rng = np.random.default_rng(np.random.SeedSequence(cfg.seed, spawn_key=(2**20 + run, cid)))
+    runs = list(range(start, start + size))
+    learner = cfg.learner(controller, size, seeds=[row_seed(cfg.seed, r, cid) for r in runs])
     grid = learner.ac.grid
-    counts = np.zeros((12, grid.size), dtype=np.int64)
-    first = 0
-    ck = None
-    if resume and ckpt_path.exists():
-        ck = pickle.loads(ckpt_path.read_bytes())
-        if ck["finished"]:
-            return str(part_path)
-        if cfg.no_restart:
-            raise ValueError("--resume is not possible with --no-restart (the robot's state "
-                             "between trials is not checkpointed); start again with --force")
-    if ck is None:
-        csv = CsvPart(part_path, HEXAPOD_HEADER, None)
-    else:
-        csv = CsvPart(part_path, HEXAPOD_HEADER, ck["csv_offset"])
-        learner.set_state(ck["learner"])
-        _set_rng_state(rng, ck["rng"])
-        counts = ck["counts"]
-        first = ck["trial"]
+    counts = np.zeros((size, 12, grid.size), dtype=np.int64)
+    trial = np.zeros(size, dtype=int)  # each run's finished trials
+    lines = [[] for _ in runs]
+    saved = read_row_checkpoints(Path(out) / "parts", controller) if resume else {}
+    if saved and cfg.no_restart and any(r in saved for r in runs):
+        raise ValueError("--resume is not possible with --no-restart (the robot's state "
+                         "between trials is not checkpointed); start again with --force")
+    envs = []
+    try:
+        envs = [cfg.env() for _ in runs]
+        obs = np.stack([env.reset(seed=trial_seed(cfg.seed, r, 0))[0].astype(float)
+                        for env, r in zip(envs, runs)])
+        learner.start_trial()
+        u = learner.step(obs, np.zeros(size), learn=False, learn_probe=False)
+        if any(r in saved for r in runs):
+            state = learner.get_state()
+            rows = [slice_row(state, i) for i in range(size)]
+            for i, r in enumerate(runs):
+                if r in saved:
+                    row = saved[r]
+                    rows[i] = row["learner"]
+                    trial[i], u[i], counts[i] = row["trial"], row["u"], row["counts"]
+                    lines[i] = list(row["lines"])
+                    # the trial to continue: u was chosen on its first observation
+                    if trial[i] < cfg.trials:
+                        envs[i].reset(seed=trial_seed(cfg.seed, r, int(trial[i])))
+            learner.set_state(stack_rows(rows))
+        csv = _restart_part(part_path, HEXAPOD_HEADER, [ln for rl in lines for ln in rl])
+    except BaseException:
+        for env in envs:
+            env.close()
+        raise
 
-    def checkpoint(trial, finished=False):
-        # at a trial boundary: the learner has already chosen the new trial's first command u
-        state = {"finished": finished, "csv_offset": csv.flush(), "trial": trial, "u": u.copy(),
-                 "learner": learner.get_state(), "rng": _rng_state(rng), "counts": counts.copy()}
-        atomic_write(ckpt_path, pickle.dumps(state, protocol=pickle.HIGHEST_PROTOCOL))
+    def checkpoint():
+        # at a trial boundary: the learner has already chosen each new trial's first command u
+        csv.flush()
+        state = learner.get_state()
+        write_row_checkpoint(ckpt_path, {
+            r: {"progress": int(trial[i]), "trial": int(trial[i]), "u": u[i].copy(),
+                "lines": list(lines[i]), "learner": slice_row(state, i),
+                "counts": counts[i].copy()}
+            for i, r in enumerate(runs)})
 
-    env = cfg.env()
     idx12 = np.arange(12)
     cells = _occupancy_cells(grid)
+    rewards = np.zeros(size)
+    done_here = 0
     try:
-        obs, _ = env.reset(seed=trial_seed(cfg.seed, run, first))
-        obs = obs.astype(float)[None]
-        if ck is None:
-            learner.start_trial(rng)
-            u = learner.step(obs, np.zeros(1), rng, learn=False, learn_probe=False)
-        else:
-            u = ck["u"]  # chosen on this very observation before the interruption
-        for trial in range(first, cfg.trials):
+        while np.any(trial < cfg.trials):
             _check_stop()
-            truncated = False
-            while not truncated:
-                o, r, _, truncated, info = env.step(u[0])
-                obs = o.astype(float)[None]
-                x = learner.sensors.net_input(obs)[0]
-                counts[idx12, _occupancy_index(x, grid, cells)] += 1
-                new = None
-                obs_new = None
-                if truncated:
-                    csv.write(f"{controller},{run},{trial + 1},{info['mean_speed']:.6f}")
-                    if trial + 1 < cfg.trials:
-                        o2, _ = env.reset(seed=trial_seed(cfg.seed, run, trial + 1))
-                        obs_new = o2.astype(float)[None]
-                        new = np.ones(1, dtype=bool) if not cfg.no_restart else None
-                u = learner.step(obs, np.array([r]), rng, new_trial=new, obs_new=obs_new)
-            done = trial + 1
-            if done % cfg.checkpoint_trials == 0 or done == cfg.trials:
-                checkpoint(done, finished=done == cfg.trials)
-                if stop_after_trials is not None and done >= stop_after_trials:
-                    raise KeyboardInterrupt(f"stopped after {done} trials (test)")
+            truncated = np.zeros(size, dtype=bool)
+            while not truncated.any():
+                for i, env in enumerate(envs):
+                    o, rewards[i], _, truncated[i], info = env.step(u[i])
+                    obs[i] = o
+                    if truncated[i]:
+                        speed = info["mean_speed"]
+                        if trial[i] < cfg.trials:
+                            line = f"{controller},{runs[i]},{trial[i] + 1},{speed:.6f}"
+                            csv.write(line)
+                            lines[i].append(line)
+                x = learner.sensors.net_input(obs)
+                for i in np.flatnonzero(trial < cfg.trials):
+                    counts[i, idx12, _occupancy_index(x[i], grid, cells)] += 1
+                new = obs_new = None
+                if truncated.any():
+                    if not truncated.all():
+                        raise RuntimeError("the runs of a batch must end their trials together")
+                    trial += 1
+                    if not cfg.no_restart:
+                        obs_new = np.stack([
+                            env.reset(seed=trial_seed(cfg.seed, r, int(k)))[0].astype(float)
+                            for env, r, k in zip(envs, runs, trial)])
+                        new = np.ones(size, dtype=bool)
+                u = learner.step(obs, rewards.copy(), new_trial=new, obs_new=obs_new)
+            done_here += 1
+            if done_here % cfg.checkpoint_trials == 0 or np.all(trial >= cfg.trials):
+                checkpoint()
+                if stop_after_trials is not None and done_here >= stop_after_trials:
+                    raise KeyboardInterrupt(f"stopped after {done_here} trials (test)")
     finally:
         csv.close()
-        env.close()
-    np.save(Path(out) / "parts" / f"{name}.occupancy.npy", counts)
+        for env in envs:
+            env.close()
+    for i, r in enumerate(runs):
+        np.save(Path(out) / "parts" / f"{controller}_{r}.occupancy.npy", counts[i])
     return str(part_path)
 
 
@@ -781,7 +925,7 @@ def run_hexapod(cfg: HexapodConfig, out, *, executor=None, workers: int = 1, res
     """Run Fig. 4 as configured; write CSV, JSON and figure to ``out``; return the summary."""
     out = prepare_out(Path(out), resume, force, "hexapod")
     _check_resume_config(out, "hexapod", cfg)
-    jobs = [(cfg, c, r) for c, r in cfg.jobs()]
+    jobs = [(cfg, c, start, size) for c, start, size in cfg.jobs()]
     t0 = time.time()
     meta_path = out / "hexapod.json"
     prev = json.loads(meta_path.read_text()) if (resume and meta_path.exists()) else {}
@@ -813,9 +957,11 @@ def run_hexapod(cfg: HexapodConfig, out, *, executor=None, workers: int = 1, res
     data = load_csv(csv_path)
     summary = summarise_hexapod(data)
     coverage = {}
-    for c, r in cfg.jobs():
-        f = out / "parts" / f"{c}_{r}.occupancy.npy"
-        if f.exists():
+    for c in cfg.controllers:
+        for r in range(cfg.runs):
+            f = out / "parts" / f"{c}_{r}.occupancy.npy"
+            if not f.exists():
+                continue
             h = occupancy_entropy(np.load(f))
             coverage.setdefault(c, []).append([float(v) for v in h])
     meta = json.loads(meta_path.read_text())
@@ -929,14 +1075,18 @@ def cli_quickstart(args) -> int:
     out = Path(args.out)
     t0 = time.time()
     print("Fig. 2 (classroom scale): pendulum swing-up, 10 experiments x 60 trials per controller")
+    resume, force = getattr(args, "resume", False), getattr(args, "force", False)
+    if out.exists() and any(out.iterdir()) and not (resume or force):
+        raise ValueError(f"--out {out} already holds results; pass --resume to continue them or "
+                         "--force to overwrite them")
     cfg = PendulumConfig(experiments=10, trials=60, seed=args.seed, batch_size=10)
-    summary = run_pendulum(cfg, out / "pendulum", workers=args.workers, force=True,
-                           progress=not args.no_progress)
+    summary = run_pendulum(cfg, out / "pendulum", workers=args.workers, resume=resume,
+                           force=force, progress=not args.no_progress)
     _print_summary("pendulum", summary, "t_up (s)")
     print("Fig. 4 (classroom scale): hexapod walking, 1 run x 6 trials of 10 s per controller")
     hcfg = HexapodConfig(runs=1, trials=6, trial_duration=10.0, seed=args.seed)
-    hsummary = run_hexapod(hcfg, out / "hexapod", workers=args.workers, force=True,
-                           progress=not args.no_progress)
+    hsummary = run_hexapod(hcfg, out / "hexapod", workers=args.workers, resume=resume,
+                           force=force, progress=not args.no_progress)
     _print_summary("hexapod", hsummary, "speed (m/s)")
     print(f"quickstart done in {time.time() - t0:.0f} s; figures in {out}")
     return 0

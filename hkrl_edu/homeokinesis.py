@@ -47,6 +47,17 @@ from hkrl_edu.equations import equation
 
 __all__ = [
     "G_PRIME_FLOOR",
+    "ROBUST_Z_CLIP",
+    "ROBUST_ETA_CLIP",
+    "ROBUST_NU_CLIP",
+    "ROBUST_C_CLIP",
+    "ROBUST_D_CLIP",
+    "ROBUST_C0_CLIP",
+    "ROBUST_D0_CLIP",
+    "ROBUST_LAMBDA_R",
+    "EXACT_C_BOUND",
+    "DivergenceError",
+    "DivergenceWarning",
     "g",
     "g_prime",
     "g_prime_regularised",
@@ -70,6 +81,36 @@ __all__ = [
 #: g' = 1 - tanh^2, |z| > ~19 gives g' = 0 in float64 and eta / g' would be inf; the floor keeps the
 #: update finite (it never acts for |z| < ~14).
 G_PRIME_FLOOR = 1e-12
+
+# The safeguards of ``mode="robust"`` (docs/derivation.md section 6 and deviation 10). Each is pinned
+# by a test in tests/test_safeguards.py that fails when its value or its sign changes.
+#: |z| clip inside the regularised g' (LpzRobots' g'(z, eta), InvertMotorSpace/NStep/SeMoX).
+ROBUST_Z_CLIP = 3.0
+#: |eta_lpz| clip inside the regularised g' (the same LpzRobots formula).
+ROBUST_ETA_CLIP = 1.0
+#: Element-wise clip of the shift nu before Delta C (InvertMotorNStep clips v to +-1; SeMoX +-3).
+ROBUST_NU_CLIP = 1.0
+#: Element-wise clip of Delta C (InvertMotorNStep/SeMoX: squashsize = 0.01).
+ROBUST_C_CLIP = 0.01
+#: Element-wise clip of Delta D (InvertMotorNStep/SeMoX clip Delta A to squashsize = 0.01).
+ROBUST_D_CLIP = 0.01
+#: Element-wise clip of Delta C0 (InvertMotorNStep/SeMoX clip Delta H to 10 * squashsize = 0.1).
+ROBUST_C0_CLIP = 0.1
+#: Element-wise clip of Delta D0 (InvertMotorSpace's 0.1 for B; InvertMotorNStep clips B at 0.01).
+ROBUST_D0_CLIP = 0.1
+#: Default lambda_R of (R R^T + lambda_R I)^{-1} (InvertMotorNStep/SeMoX; InvertMotorSpace has none).
+ROBUST_LAMBDA_R = 1e-3
+#: ``mode="exact"`` reports divergence when max|C| exceeds this bound or is not finite (the exact
+#: rule has no safeguard; with C of order one a C beyond 1e6 is a runaway, not learning).
+EXACT_C_BOUND = 1e6
+
+
+class DivergenceError(FloatingPointError):
+    """``mode="exact"`` diverged: C ran over :data:`EXACT_C_BOUND`, or the loop matrix is singular."""
+
+
+class DivergenceWarning(RuntimeWarning):
+    """``mode="exact"`` diverged (``on_divergence="warn"``): C ran over :data:`EXACT_C_BOUND`."""
 
 
 # --------------------------------------------------------------------------------------------------
@@ -135,16 +176,27 @@ def g(z):
     return np.tanh(z)
 
 
+def _sech2(z):
+    """sech^2(z) = 1 / cosh^2(z) = 4 e / (1 + e)^2 with e = exp(-2 |z|), accurate to a few ulp.
+
+    ``1 - tanh(z)**2`` cancels: its relative error is about 1e-8 at |z| = 10 and 1e-5 at |z| = 14
+    (tanh^2 is within 1e-8 of 1 there); this form has no cancellation and does not overflow.
+    """
+    e = np.exp(-2.0 * np.abs(z))
+    return 4.0 * e / ((1.0 + e) * (1.0 + e))
+
+
 def g_prime(z):
-    """Exact derivative g'(z) = 1 - tanh^2(z), floored at :data:`G_PRIME_FLOOR`.
+    """Exact derivative g'(z) = 1 - tanh^2(z) = sech^2(z), floored at :data:`G_PRIME_FLOOR`.
+
+    Computed as sech^2 (:func:`_sech2`), which keeps full relative precision at large |z|.
 
     Parameters
     ----------
     z : array (..., m)
         Controller input z = C x + C0, any finite value.
     """
-    t = np.tanh(z)
-    return np.maximum(1.0 - t * t, G_PRIME_FLOOR)
+    return np.maximum(_sech2(z), G_PRIME_FLOOR)
 
 
 def g_prime_regularised(z, eta_lpz):
@@ -152,6 +204,7 @@ def g_prime_regularised(z, eta_lpz):
 
     The derivative is taken at the shifted point z + eta (a mean-value-theorem estimate of
     (g(z + eta) - g(z)) / eta), with both arguments clipped, then floored at :data:`G_PRIME_FLOOR`.
+    Computed as sech^2 (:func:`_sech2`).
 
     Parameters
     ----------
@@ -160,8 +213,8 @@ def g_prime_regularised(z, eta_lpz):
     eta_lpz : array (..., m)
         Motor error in LpzRobots' sign convention (actual minus predicted), i.e. minus the paper's eta.
     """
-    t = np.tanh(_clip(z, 3.0) + _clip(eta_lpz, 1.0))
-    return np.maximum(1.0 - t * t, G_PRIME_FLOOR)
+    # g'(z, eta) = sech^2(clip(z, +-3) + clip(eta, +-1)), floored
+    return np.maximum(_sech2(_clip(z, ROBUST_Z_CLIP) + _clip(eta_lpz, ROBUST_ETA_CLIP)), G_PRIME_FLOOR)
 
 
 def _affine(M, v, b):
@@ -631,7 +684,7 @@ class HomeokineticController:
         if not isinstance(timing, str) or timing not in TIMINGS:
             raise ValueError(f"timing must be 'lpz' or 'paper', got {timing!r}")
         self.timing = timing
-        default_lambda_R = 1e-3 if mode == "robust" else 0.0
+        default_lambda_R = ROBUST_LAMBDA_R if mode == "robust" else 0.0
         self.lambda_R = default_lambda_R if lambda_R is None else check_nonnegative("lambda_R", lambda_R)
         if self.lambda_R == 0.0 and self.m > self.n:
             raise ValueError(
@@ -707,7 +760,7 @@ class HomeokineticController:
         return arr
 
     # ------------------------------------------------------------------------------------------
-    def step(self, x, u_prev=None, learn=True, rng=None):
+    def step(self, x, u_prev=None, learn=True, rng=None, noise=None):
         """Learn from the transition just completed, then return the probe K(x) for the new x.
 
         Parameters
@@ -722,7 +775,10 @@ class HomeokineticController:
             Rows with False skip all updates (C, C0, D, D0) this step; their history still advances.
             With ``timing="paper"`` rows without a two-step history skip them too.
         rng : numpy.random.Generator, optional
-            Source of the sensor noise; required when ``sensor_noise > 0``.
+            Source of the sensor noise; required when ``sensor_noise > 0`` and ``noise`` is None.
+        noise : array batch_shape + (n,), optional
+            Standard-normal draws to use for the sensor noise instead of ``rng`` (the learners pass
+            each row's own stream, :class:`hkrl_edu._streams.RowStreams`).
 
         Returns
         -------
@@ -732,11 +788,7 @@ class HomeokineticController:
         x = self._vector("x", x, self.n)
         x_owned = False  # True when x is an array of our own, not the caller's
         if self.sensor_noise > 0.0:
-            if not isinstance(rng, np.random.Generator):
-                raise ValueError(
-                    f"rng must be a numpy.random.Generator when sensor_noise > 0, got {rng!r}"
-                )
-            x = x + (self.sensor_noise * rng.standard_normal(x.shape)).astype(self.dtype, copy=False)
+            x = self._noisy(x, rng, noise)
             x_owned = True
         mask = self._mask("learn", learn)
         paper = self.timing == "paper"
@@ -772,6 +824,62 @@ class HomeokineticController:
         self.valid = np.ones(self.batch_shape, dtype=bool)
         return K
 
+    def _noisy(self, x, rng, noise):
+        """x plus sensor_noise times N(0, 1) draws, from ``noise`` if given, else from ``rng``."""
+        if noise is None:
+            if not isinstance(rng, np.random.Generator):
+                raise ValueError(
+                    f"rng must be a numpy.random.Generator when sensor_noise > 0, got {rng!r}"
+                )
+            noise = rng.standard_normal(x.shape)
+        else:
+            noise = np.asarray(noise)
+            if noise.shape != x.shape:
+                raise ValueError(f"noise must have shape {x.shape}, got shape {noise.shape}")
+        return x + (self.sensor_noise * noise).astype(self.dtype, copy=False)
+
+    def begin_trial(self, x, rows, rng=None, noise=None):
+        """Start new trials in ``rows`` on the sensor vector ``x``; the other rows are untouched.
+
+        For the rows given this is :meth:`reset_history` followed by a :meth:`step` that learns
+        nothing (the new trial's first step becomes their history); the other rows keep their
+        parameters, history and ``last_E`` bit for bit, so that no row's state depends on another
+        row's trial boundary (shared/DESIGN.md, "Randomness and batches").
+
+        Parameters
+        ----------
+        x : array batch_shape + (n,)
+            Sensor vectors; only the rows in ``rows`` are read.
+        rows : boolean array of batch_shape
+            The rows whose trial starts.
+        rng, noise
+            As in :meth:`step` (sensor noise, for the rows given).
+
+        Returns
+        -------
+        K : array batch_shape + (m,)
+            The probe K(x) = tanh(C x + C0) (Eq. 6) in the rows given, zero elsewhere.
+        """
+        rows = self._mask("rows", rows)
+        rows = np.ones(self.batch_shape, dtype=bool) if rows is None else rows
+        x = self._vector("x", x, self.n)
+        if self.sensor_noise > 0.0:
+            x = self._noisy(x, rng, noise)
+        self.reset_history(rows)
+        K = probe(x, self.C, self.C0)
+        z = _affine(self.C, x, self.C0)
+        r = rows[..., None]
+        if self.timing == "paper":
+            self.x_prev2 = np.where(r, self.x_prev, self.x_prev2)
+            self.z_prev2 = np.where(r, self.z_prev, self.z_prev2)
+            self.valid2 = np.where(rows, self.valid, self.valid2)  # False in the rows given
+        self.x_prev = np.where(r, x, self.x_prev)
+        self.z_prev = np.where(r, z, self.z_prev)
+        self.y_prev = np.where(r, K, self.y_prev)
+        self.valid = self.valid | rows
+        self.last_E = np.where(rows, np.nan, self.last_E)
+        return np.where(r, K, 0.0)
+
     def _learn(self, x, m_prev, active):
         """One HK update from (x_prev, z_prev, m_prev) -> x for the rows in ``active``.
 
@@ -800,13 +908,13 @@ class HomeokineticController:
         # every row learns: np.where(active, E, nan) would be a copy of E (same dtype)
         self.last_E = E if all_active and isinstance(E, np.ndarray) else np.where(active, E, np.nan)
         if robust:
-            nu = _clip(nu, 1.0)
+            nu = _clip(nu, ROBUST_NU_CLIP)
         dC = controller_update(chi, nu, eta, g_t, gp, x_g, D, self.eps_C)
         dC0 = bias_update(chi, eta, g_t, gp, self.eps_C)
         dD, dD0 = model_update(xi, m_prev, self.eps_D)
         if robust:
-            dC, dD = _clip(dC, 0.01), _clip(dD, 0.01)
-            dC0, dD0 = _clip(dC0, 0.1), _clip(dD0, 0.1)
+            dC, dD = _clip(dC, ROBUST_C_CLIP), _clip(dD, ROBUST_D_CLIP)
+            dC0, dD0 = _clip(dC0, ROBUST_C0_CLIP), _clip(dD0, ROBUST_D0_CLIP)
         if all_active:
             self.C = C + dC
             self.C0 = self.C0 + dC0

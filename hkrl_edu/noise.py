@@ -74,20 +74,36 @@ class ColouredNoise:
         self.tau_n = check_positive("tau_n", tau_n)
         self.value = np.zeros(self.shape)
 
-    def reset(self, rng: np.random.Generator, rows=None) -> np.ndarray:
-        """Draw ``value`` (or the given rows of it) from the stationary N(0, 1)."""
+    def reset(self, rng: np.random.Generator | None = None, rows=None, *, N=None) -> np.ndarray:
+        """Draw ``value`` (or the given rows of it) from the stationary N(0, 1).
+
+        The standard-normal draws come from ``N`` (the full shape, or the rows' shape) if given,
+        else from ``rng``.
+        """
         if rows is None:
-            self.value = rng.standard_normal(self.shape)
+            self.value = self._draws("N", N, rng, self.shape)
         else:
             idx = np.flatnonzero(np.asarray(rows)) if np.asarray(rows).dtype == bool else rows
-            self.value[idx] = rng.standard_normal((len(idx),) + self.shape[1:])
+            self.value[idx] = self._draws("N", N, rng, (len(idx),) + self.shape[1:])
         return self.value
 
-    def step(self, rng: np.random.Generator) -> np.ndarray:
-        """Advance by one control step and return the new value."""
-        self.value = coloured_noise_step(self.value, rng.standard_normal(self.shape), self.dt,
-                                         self.tau_n)
+    def step(self, rng: np.random.Generator | None = None, *, N=None) -> np.ndarray:
+        """Advance by one control step and return the new value (draws from ``N`` or ``rng``)."""
+        self.value = coloured_noise_step(self.value, self._draws("N", N, rng, self.shape),
+                                         self.dt, self.tau_n)
         return self.value
+
+    @staticmethod
+    def _draws(name, N, rng, shape):
+        if N is None:
+            if not isinstance(rng, np.random.Generator):
+                raise ValueError(f"rng must be a numpy.random.Generator when {name} is not given, "
+                                 f"got {rng!r}")
+            return rng.standard_normal(shape)
+        N = np.asarray(N, dtype=float)
+        if N.shape != tuple(shape):
+            raise ValueError(f"{name} must have shape {tuple(shape)}, got shape {N.shape}")
+        return N
 
     def get_state(self) -> dict:
         return {"value": self.value.copy()}

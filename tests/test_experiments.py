@@ -13,6 +13,7 @@ from hkrl_edu.cli import main
 from hkrl_edu.experiments import (
     HexapodConfig,
     PendulumConfig,
+    _check_resume_config,
     hexapod_job,
     load_csv,
     occupancy_entropy,
@@ -54,13 +55,12 @@ def traced(monkeypatch):
 def test_learners_compose_the_registered_equations(traced, controller, expected):
     cfg = PendulumConfig()
     learner = cfg.learner(controller, 3)
-    rng = np.random.default_rng(0)
     obs = np.array([[3.0, 0.0], [-2.5, 0.5], [1.0, -1.0]])
-    learner.start_trial(rng)
-    u = learner.step(obs, np.zeros(3), rng, learn=False)
+    learner.start_trial()
+    u = learner.step(obs, np.zeros(3), learn=False)
     for k in range(5):
         obs = obs + 0.05 * np.c_[np.ones(3), -u]
-        u = learner.step(obs, np.cos(obs[:, 0]), rng)
+        u = learner.step(obs, np.cos(obs[:, 0]))
     assert expected <= traced, f"not called: {expected - traced}"
     if controller == "rl":
         assert "5" not in traced and "dC" not in traced
@@ -71,14 +71,13 @@ def test_learners_compose_the_registered_equations(traced, controller, expected)
 def test_hk_learner_probe_changes_c_and_actor_learns():
     cfg = PendulumConfig()
     learner = cfg.learner("hk", 2)
-    rng = np.random.default_rng(1)
     obs = np.array([[3.0, 0.0], [-2.0, 1.0]])
-    learner.start_trial(rng)
+    learner.start_trial()
     C0 = learner.hk.C.copy()
-    u = learner.step(obs, np.zeros(2), rng, learn=False)
+    u = learner.step(obs, np.zeros(2), learn=False)
     for k in range(50):
         obs = obs + 0.02 * np.c_[obs[:, 1], 5 * u - 9.8 * np.sin(obs[:, 0])]
-        u = learner.step(obs, np.cos(obs[:, 0]), rng)
+        u = learner.step(obs, np.cos(obs[:, 0]))
     assert not np.allclose(learner.hk.C, C0)
     assert np.any(learner.ac.w_A != 0) and np.any(learner.ac.w_V != 0)
 
@@ -120,9 +119,9 @@ def test_pendulum_resume_equals_uninterrupted(tmp_path, controller):
     part = tmp_path / "part"
     prepare_out(part, False, False, "pendulum")
     with pytest.raises(KeyboardInterrupt):
-        pendulum_job(cfg, controller, 0, 0, 2, str(part), False, stop_after_steps=150)
+        pendulum_job(cfg, controller, 0, 2, str(part), False, stop_after_steps=150)
     # a row or two written after the checkpoint are dropped on resume; the run goes on from there
-    with open(part / "parts" / f"{controller}_0.csv", "a") as fh:
+    with open(part / "parts" / f"{controller}_0-1.csv", "a") as fh:
         fh.write(f"{controller},0,99,1.23\n")
     run_pendulum(cfg, part, resume=True, progress=False)
     assert (part / "pendulum.csv").read_text() == (full / "pendulum.csv").read_text()
@@ -212,7 +211,7 @@ def test_hexapod_run_resume_and_workers(tmp_path):
     prepare_out(part, False, False, "hexapod")
     for controller, stop in (("hk", 1), ("rl", 2)):
         with pytest.raises(KeyboardInterrupt):
-            hexapod_job(cfg, controller, 0, str(part), False, stop_after_trials=stop)
+            hexapod_job(cfg, controller, 0, 1, str(part), False, stop_after_trials=stop)
     run_hexapod(cfg, part, resume=True, progress=False)
     assert (part / "hexapod.csv").read_text() == a
 
@@ -285,7 +284,7 @@ def test_resume_accepts_a_field_added_later_at_its_default(tmp_path):
         _check_resume_config(tmp_path, "pendulum", PendulumConfig(eps_C=0.5))
 
 
-def _long_job(cfg, name, index, out):
+def _long_job(cfg, name, index, size, out):
     """A job that would run for a minute; it records its process and how it ended."""
     import os
     import time as _time
@@ -312,7 +311,7 @@ def test_interrupted_run_stops_its_jobs_promptly(tmp_path, workers):
 
     from hkrl_edu.experiments import run_jobs
 
-    jobs = [(None, "job", i, str(tmp_path)) for i in range(workers + 2)]
+    jobs = [(None, "job", i, 1, str(tmp_path)) for i in range(workers + 2)]
 
     def poll():
         if len(list(tmp_path.glob("*.pid"))) >= workers:
@@ -330,8 +329,8 @@ def test_interrupted_run_stops_its_jobs_promptly(tmp_path, workers):
                 os.kill(pid, 0)
 
 
-def _append_rows(_cfg, name, index, out):
-    with open(Path(out) / "parts" / f"{name}_{index}.csv", "a") as fh:
+def _append_rows(_cfg, name, index, size, out):
+    with open(Path(out) / "parts" / f"{name}_{index}-{index}.csv", "a") as fh:
         fh.write("r\nr\n")
 
 
@@ -340,8 +339,8 @@ def test_progress_bar_starts_at_the_rows_already_written(tmp_path, capsys):
     from hkrl_edu.experiments import run_jobs
 
     (tmp_path / "parts").mkdir()
-    (tmp_path / "parts" / "job_0.csv").write_text("header\nr\nr\nr\n")
-    run_jobs(_append_rows, [(None, "job", 0, str(tmp_path))], tmp_path, 5, workers=1,
+    (tmp_path / "parts" / "job_0-0.csv").write_text("header\nr\nr\nr\n")
+    run_jobs(_append_rows, [(None, "job", 0, 1, str(tmp_path))], tmp_path, 5, workers=1,
              desc="t")
     err = capsys.readouterr().err
     assert "3/5" in err.split("\r")[1]  # the first state drawn
@@ -385,3 +384,85 @@ def test_metadata_records_the_machines_of_a_resumed_run():
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         assert [m["cpu"] for m in ex._machines_used(old)] == ["unrecorded", here["cpu"]]
+
+
+# --- batch invariance: an experiment's numbers do not depend on the batch it shares ------------
+# theta_limit just above pi makes over-rotations (and so trial ends) frequent and different in
+# every row: trial boundaries fall at different steps, where rows used to interfere
+STAGGERED = dict(experiments=8, trials=3, trial_duration=2.0, theta_limit=4.0, checkpoint_steps=40)
+
+
+@pytest.mark.parametrize("controller", ["rl", "hk"])
+def test_pendulum_batch_size_does_not_change_results(tmp_path, controller):
+    csvs = {}
+    for bs in (1, 3, 8):
+        cfg = PendulumConfig(controllers=(controller,), batch_size=bs, **STAGGERED)
+        run_pendulum(cfg, tmp_path / f"b{bs}", progress=False)
+        csvs[bs] = (tmp_path / f"b{bs}" / "pendulum.csv").read_text()
+    rows = [ln.split(",") for ln in csvs[8].strip().splitlines()[1:]]
+    assert len(rows) == 8 * 3
+    # the boundaries really are staggered: some trials were cut short by an over-rotation penalty
+    assert len({r[3] for r in rows}) > 3
+    assert csvs[1] == csvs[3] == csvs[8]
+
+
+def test_pendulum_trial_boundary_touches_only_its_row():
+    # row 0 starts a new trial, row 1 does not: row 1's command must equal the command it gets in
+    # a step without any trial boundary
+    cfg = PendulumConfig()
+    a, b = cfg.learner("hk", 2), cfg.learner("hk", 2)
+    obs = np.array([[3.0, 0.0], [-2.0, 1.0]])
+    for ln in (a, b):
+        ln.start_trial()
+        ln.step(obs, np.zeros(2), learn=False)
+    for _ in range(3):
+        obs = obs + 0.02 * np.array([[0.1, 0.2], [0.3, -0.1]])
+        ua = a.step(obs, np.cos(obs[:, 0]))
+        ub = b.step(obs, np.cos(obs[:, 0]))
+    obs = obs + 0.02
+    new = np.array([True, False])
+    ua = a.step(obs, np.cos(obs[:, 0]), new_trial=new, obs_new=np.array([[1.0, 0.0], obs[1]]))
+    ub = b.step(obs, np.cos(obs[:, 0]))
+    assert ua[1] == ub[1]
+    assert a.ac.V_prev[1] == b.ac.V_prev[1]
+    np.testing.assert_array_equal(a.hk.x_prev[1], b.hk.x_prev[1])
+    assert ua[0] != ub[0]
+
+
+def test_pendulum_resume_with_another_batch_size(tmp_path):
+    # batch_size is a speed knob: a run started with batches of 4 continues in batches of 3
+    base = dict(controllers=("rl",), **STAGGERED)
+    full = tmp_path / "full"
+    run_pendulum(PendulumConfig(batch_size=8, **base), full, progress=False)
+    part = tmp_path / "part"
+    cfg4 = PendulumConfig(batch_size=4, **base)
+    prepare_out(part, False, False, "pendulum")
+    _check_resume_config(part, "pendulum", cfg4)
+    for start in (0, 4):
+        with pytest.raises(KeyboardInterrupt):
+            pendulum_job(cfg4, "rl", start, 4, str(part), False, stop_after_steps=80 + 40 * start)
+    run_pendulum(PendulumConfig(batch_size=3, **base), part, resume=True, progress=False)
+    assert (part / "pendulum.csv").read_text() == (full / "pendulum.csv").read_text()
+
+
+def test_row_streams_do_not_depend_on_the_block_size():
+    from hkrl_edu._streams import RowStreams
+
+    seeds = [np.random.SeedSequence(7, spawn_key=(i,)) for i in range(3)]
+    a, b = RowStreams(seeds, 4, block=5), RowStreams(seeds, 4, block=1000)
+    for k in range(12):
+        rows = None if k % 3 else np.array([True, False, True])
+        np.testing.assert_array_equal(a.draw(rows), b.draw(rows))
+    # row 1 drew 4 fewer times than rows 0 and 2, and its numbers are its own generator's
+    ref = np.random.default_rng(seeds[1]).standard_normal((8, 4))
+    np.testing.assert_array_equal(b.buf[1, :8], ref)
+
+
+def test_hexapod_batched_runs_equal_runs_alone(tmp_path):
+    # runs {0, 1, 2} in one batched learner (three PyBullet clients) equal each run alone, bitwise
+    base = dict(runs=3, trials=2, trial_duration=1.0, checkpoint_trials=1)
+    run_hexapod(HexapodConfig(batch_size=3, **base), tmp_path / "b3", progress=False)
+    run_hexapod(HexapodConfig(batch_size=1, **base), tmp_path / "b1", progress=False)
+    a = (tmp_path / "b3" / "hexapod.csv").read_text()
+    assert a == (tmp_path / "b1" / "hexapod.csv").read_text()
+    assert len(a.strip().splitlines()) == 1 + 2 * 3 * 2
