@@ -350,7 +350,7 @@ def test_dC_is_invariant_to_the_sign_of_xi(m, seed):
 def test_regularised_g_prime_matches_lpzrobots_form_and_is_floored():
     z = np.array([-10.0, -1.0, 0.0, 0.5, 10.0])
     e = np.array([0.3, -5.0, 0.0, 0.2, 2.0])
-    ref = 1 - np.tanh(np.clip(z, -3, 3) + np.clip(e, -1, 1)) ** 2
+    ref = 1 / np.cosh(np.clip(z, -3, 3) + np.clip(e, -1, 1)) ** 2  # = 1 - tanh^2 without cancellation
     np.testing.assert_allclose(g_prime_regularised(z, e), ref, rtol=1e-14)
     np.testing.assert_allclose(g_prime(z[1:4]), 1 - np.tanh(z[1:4]) ** 2, rtol=1e-14)
     assert g_prime(np.array([40.0]))[0] == hk.G_PRIME_FLOOR
