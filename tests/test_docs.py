@@ -1,8 +1,9 @@
 """The generated docs are current, and the notation table names real code.
 
 * ``docs/equations.md`` is exactly the output of ``hkrl-edu equations --markdown`` (the registry with
-  its tests and notebook sections), so it fails as soon as an equation, a marked test or a notebook
-  heading changes without regenerating it;
+  its tests and notebook sections, read from ``hkrl_edu/equation_map.json``, which
+  ``tests/test_equations.py`` keeps in step with tests/ and notebooks/), so it fails as soon as an
+  equation, a marked test or a notebook heading changes without regenerating both;
 * ``docs/notation.md`` has a row for every symbol of the paper the code uses, with five columns, and
   every code name it gives in backticks exists.
 """
@@ -18,7 +19,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
-REGENERATE = "hkrl-edu equations --markdown > docs/equations.md"
+REGENERATE = "hkrl-edu equations --update-map && hkrl-edu equations --markdown > docs/equations.md"
 
 
 def _cli_output(argv, cwd: Path) -> str:
@@ -46,11 +47,11 @@ def test_equations_md_is_the_registry_table():
 
 
 def test_equations_md_lists_every_label_with_its_section():
-    from hkrl_edu.equations import load_all
+    from hkrl_edu.equations import EQUATIONS
 
     text = (ROOT / "docs" / "equations.md").read_text(encoding="utf-8")
     rows = {line.split("|")[1].strip(): line for line in text.splitlines()[2:] if line.startswith("| ")}
-    for label, eq in load_all().items():
+    for label, eq in EQUATIONS.items():
         assert label in rows, f"Eq. ({label}) missing from docs/equations.md"
         assert f"`{eq.name}`" in rows[label] and f"Eq. ({label})" in rows[label], rows[label]
 

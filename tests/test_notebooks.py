@@ -22,7 +22,7 @@ from pathlib import Path
 
 import pytest
 
-from hkrl_edu.equations import find_sections, load_all
+from hkrl_edu.equations import EQUATIONS, find_sections
 
 ROOT = Path(__file__).resolve().parent.parent
 NB_DIR = ROOT / "notebooks"
@@ -95,7 +95,7 @@ def test_the_notebooks_are_the_expected_six():
 
 def test_one_section_per_registered_equation():
     """find_sections (the registry's view) and the registry agree one-to-one."""
-    registry = load_all()
+    registry = EQUATIONS
     sections = find_sections(ROOT)
     missing = [lab for lab in registry if lab not in sections]
     extra = {lab: where for lab, where in sections.items() if lab not in registry}
@@ -119,7 +119,7 @@ def test_headings_name_at_most_their_own_equation():
 
 
 def test_every_section_has_formula_show_exercise_and_check():
-    registry = load_all()
+    registry = EQUATIONS
     sections = _sections()
     for label, eq in registry.items():
         assert len(sections.get(label, [])) == 1, f"Eq. ({label}): {sections.get(label)}"
