@@ -38,6 +38,7 @@ from __future__ import annotations
 
 import functools
 import math
+import warnings
 
 import numpy as np
 
@@ -650,6 +651,12 @@ class HomeokineticController:
         produced u_t. This needs a two-step history, so after construction or
         :meth:`reset_history` the first *two* calls of :meth:`step` learn nothing (no C, C0, D or
         D0 update) for the rows concerned.
+    on_divergence : {"warn", "raise"}, default "warn"
+        What ``mode="exact"`` does when an update takes max|C| over :data:`EXACT_C_BOUND` (or to a
+        non-finite value): "warn" issues one :class:`DivergenceWarning` naming the step and the
+        quantities and goes on; "raise" raises :class:`DivergenceError` before applying the update
+        (C, C0, D, D0 keep their last values). Either way a singular loop matrix R R^T raises
+        :class:`DivergenceError`. Robust mode never checks (its clipping bounds every update).
 
     Attributes
     ----------
@@ -659,11 +666,14 @@ class HomeokineticController:
     D0 : array batch_shape + (n,)
     last_E : array batch_shape
         E = nu^T nu of the last update (NaN for rows that did not learn in the last step).
+    steps : int
+        Number of calls of :meth:`step` on this object (the step count in divergence messages;
+        informational, not part of :meth:`get_state`).
     """
 
     def __init__(self, n, m, batch_shape=(), *, eps_C=0.1, eps_D=0.1, c_init=1.0, mode="robust",
                  model_input="u", lambda_R=None, lambda_D=1e-6, dtype=np.float64, C_init=None,
-                 sensor_noise=0.0, timing="lpz"):
+                 sensor_noise=0.0, timing="lpz", on_divergence="warn"):
         self.n = check_int("n", n, 1)
         self.m = check_int("m", m, 1)
         if isinstance(batch_shape, (int, np.integer)) and not isinstance(batch_shape, bool):
@@ -684,6 +694,11 @@ class HomeokineticController:
         if not isinstance(timing, str) or timing not in TIMINGS:
             raise ValueError(f"timing must be 'lpz' or 'paper', got {timing!r}")
         self.timing = timing
+        if not isinstance(on_divergence, str) or on_divergence not in ("warn", "raise"):
+            raise ValueError(f"on_divergence must be 'warn' or 'raise', got {on_divergence!r}")
+        self.on_divergence = on_divergence
+        self.steps = 0  # calls of step(), for the divergence messages of mode="exact"
+        self._divergence_warned = False
         default_lambda_R = ROBUST_LAMBDA_R if mode == "robust" else 0.0
         self.lambda_R = default_lambda_R if lambda_R is None else check_nonnegative("lambda_R", lambda_R)
         if self.lambda_R == 0.0 and self.m > self.n:
@@ -785,6 +800,7 @@ class HomeokineticController:
         K : array batch_shape + (m,)
             The probe K(x_{t+1}) = tanh(C x_{t+1} + C0) (Eq. 6), computed with the updated C, C0.
         """
+        self.steps += 1
         x = self._vector("x", x, self.n)
         x_owned = False  # True when x is an array of our own, not the caller's
         if self.sensor_noise > 0.0:
@@ -902,7 +918,12 @@ class HomeokineticController:
             gp = g_prime_regularised(z_g, -eta)
         else:
             gp = g_prime(z_g)
-        chi, nu = response_chi_nu(eta, gp, C @ D, self.lambda_R)  # R = C D
+        try:
+            chi, nu = response_chi_nu(eta, gp, C @ D, self.lambda_R)  # R = C D
+        except np.linalg.LinAlgError as exc:  # R R^T + lambda_R I singular (exact mode: lambda_R = 0)
+            if robust:
+                raise
+            raise DivergenceError(self._divergence_message(C, D, z_g, active, None)) from exc
         E = error_from_shift(nu)  # Eq. (E)
         all_active = active.all()
         # every row learns: np.where(active, E, nan) would be a copy of E (same dtype)
@@ -916,16 +937,65 @@ class HomeokineticController:
             dC, dD = _clip(dC, ROBUST_C_CLIP), _clip(dD, ROBUST_D_CLIP)
             dC0, dD0 = _clip(dC0, ROBUST_C0_CLIP), _clip(dD0, ROBUST_D0_CLIP)
         if all_active:
-            self.C = C + dC
-            self.C0 = self.C0 + dC0
-            self.D = D + dD
-            self.D0 = self.D0 + dD0
+            C_new = C + dC
+            C0_new = self.C0 + dC0
+            D_new = D + dD
+            D0_new = self.D0 + dD0
         else:
             a = active[..., None]
-            self.C = np.where(a[..., None], C + dC, C)
-            self.C0 = np.where(a, self.C0 + dC0, self.C0)
-            self.D = np.where(a[..., None], D + dD, D)
-            self.D0 = np.where(a, self.D0 + dD0, self.D0)
+            C_new = np.where(a[..., None], C + dC, C)
+            C0_new = np.where(a, self.C0 + dC0, self.C0)
+            D_new = np.where(a[..., None], D + dD, D)
+            D0_new = np.where(a, self.D0 + dD0, self.D0)
+        # exact mode has no safeguard: report a runaway C (one max per step; NaN fails the test)
+        if not robust and not np.abs(C_new).max() <= EXACT_C_BOUND:
+            self._diverged(C, D, z_g, active, C_new)
+        self.C, self.C0, self.D, self.D0 = C_new, C0_new, D_new, D0_new
+
+    def _divergence_message(self, C, D, z, active, C_new):
+        """Name the step, the rows and the quantities of an exact-mode divergence (see _learn).
+
+        ``C_new`` is the C the update would give, or None when the solve for chi failed.
+        """
+        with np.errstate(all="ignore"):
+            try:
+                cond = np.linalg.cond(C @ D)  # batch_shape; inf for a singular R = C D
+            except np.linalg.LinAlgError:  # C or D not finite (an earlier divergence, warned)
+                cond = np.full(self.batch_shape, np.nan)
+            if C_new is None:
+                bad = ~(cond < 1e15)
+                head = (f"exact mode diverged at step {self.steps}: the loop matrix R R^T (R = C D) "
+                        "is singular, so chi = (R R^T)^-1 G'^-1 eta has no solution")
+            else:
+                row_max = np.abs(C_new).max(axis=(-2, -1))
+                bad = ~(row_max <= EXACT_C_BOUND)
+                c = np.abs(C_new).max()
+                size = f"{c:.3g} exceeds {EXACT_C_BOUND:.0e}" if np.isfinite(c) else f"{c} (not finite)"
+                head = f"exact mode diverged at step {self.steps}: max|C| = {size}"
+            bad = bad & active
+            if not bad.any():
+                bad = np.asarray(active)
+            where = ""
+            if self.batch_shape:
+                rows = [int(r[0]) if len(r) == 1 else tuple(int(i) for i in r)
+                        for r in np.argwhere(bad)]
+                where = f" in rows {rows}"
+            detail = (f"; before this update max|C| = {np.abs(C[bad]).max():.3g}, "
+                      f"cond(C D) = {np.max(cond[bad]):.3g}, max|z| = {np.abs(z[bad]).max():.3g}, "
+                      f"min g'(z) = {g_prime(z[bad]).min():.3g}")
+        return (head + where + detail + ". Delta C contains (R R^T)^-1 G'^-1 eta, which explodes "
+                "when R = C D is near-singular or tanh saturates (g'(z) near its floor "
+                f"{G_PRIME_FLOOR:g}); mode='exact' has no safeguard: use mode='robust' (update "
+                "clipping, lambda_R = 1e-3) or a smaller eps_C.")
+
+    def _diverged(self, C, D, z, active, C_new):
+        """Raise :class:`DivergenceError`, or warn once per controller (``on_divergence``)."""
+        if self.on_divergence == "raise":
+            raise DivergenceError(self._divergence_message(C, D, z, active, C_new))
+        if not self._divergence_warned:
+            self._divergence_warned = True
+            msg = self._divergence_message(C, D, z, active, C_new)
+            warnings.warn(msg, DivergenceWarning, stacklevel=4)
 
     # ------------------------------------------------------------------------------------------
     def reset_history(self, rows=None):
