@@ -4,13 +4,15 @@ The actor and the critic are both NGnets (Doya 2000, Section 2.3; the paper, Sec
 
 .. math::
 
-    A(x; w) = N(x) \sum_i w_i \exp\left(-\frac{\|x - \mu_i\|^2}{2\rho_i^2}\right),\qquad
-    N(x) = \Big(\sum_i \exp\left(-\frac{\|x - \mu_i\|^2}{2\rho_i^2}\right)\Big)^{-1}.
+    A(x; w) = N(x) \sum_i w_i \exp\Big(-\sum_d \frac{(x_d - \mu_{i,d})^2}{2\rho_d^2}\Big),\qquad
+    N(x) = \Big(\sum_i \exp\Big(-\sum_d \frac{(x_d - \mu_{i,d})^2}{2\rho_d^2}\Big)\Big)^{-1}.
 
-The centres :math:`\mu_i` lie on a regular grid and the widths are per dimension,
-:math:`\exp(-\sum_d ((x_d - \mu_{id}) / \Delta_d)^2)` with :math:`\Delta_d` the grid spacing times a
-width factor (so :math:`\rho_d = \Delta_d / \sqrt 2`; REFERENCE.md 8.13).  Because the Gaussian of a
-grid factorises over dimensions, so does the normalised basis,
+The paper writes one isotropic width, :math:`\|x - \mu_i\|^2 / 2\rho_i^2`; the code, like Doya's
+:math:`\exp(-\|s_k^\top (x - c_k)\|^2)`, has one width per dimension :math:`d` (the same for every
+centre), :math:`\exp(-\sum_d ((x_d - \mu_{i,d}) / \Delta_d)^2)` with :math:`\Delta_d` the grid
+spacing times a width factor, so :math:`\rho_d = \Delta_d / \sqrt 2` (REFERENCE.md 8.13).  The
+pendulum's two axes have different units (rad and rad/s), so one width would not fit both.  Because
+the Gaussian of a grid factorises over dimensions, so does the normalised basis,
 :math:`b_i(x) = \prod_d b^{(d)}_{i_d}(x_d)`, with each 1-D factor normalised on its own axis.  The
 code uses that: ``D`` one-dimensional softmax-like factors and an outer product, instead of
 ``prod n_d`` exponentials.
@@ -210,8 +212,8 @@ def features_dx(x, grid: Grid) -> np.ndarray:
     return np.stack(cols, axis=-1)
 
 
-@equation("2", r"A(x; w^A) = N(x) \sum_i w_i^A \exp\left(-\frac{\|x - \mu_i\|^2}{2\rho_i^2}\right),"
-               r"\quad N(x) = \Big(\sum_i \exp\big(-\tfrac{\|x - \mu_i\|^2}{2\rho_i^2}\big)\Big)^{-1}")
+@equation("2", r"A(x; w^A) = N(x) \sum_i w_i^A \exp\Big(-\sum_d \frac{(x_d - \mu_{i,d})^2}{2\rho_d^2}\Big),"
+               r"\quad N(x) = \Big(\sum_i \exp\big(-\sum_d \tfrac{(x_d - \mu_{i,d})^2}{2\rho_d^2}\big)\Big)^{-1}")
 def ngnet(w, b):
     r"""Eq. (2): output of the normalised Gaussian network, A(x; w) = sum_i w_i b_i(x).
 
@@ -220,7 +222,8 @@ def ngnet(w, b):
     w : ndarray, shape (..., K)
         Weights :math:`w_i` (one NGnet) or (..., *axes, K) for several.
     b : ndarray, shape (..., K)
-        Normalised basis :math:`b_i(x) = N(x) \exp(-\|x-\mu_i\|^2 / 2\rho_i^2)` from
+        Normalised basis :math:`b_i(x) = N(x) \exp(-\sum_d (x_d - \mu_{i,d})^2 / 2\rho_d^2)` (one
+        width per dimension d; a periodic dimension uses the wrapped difference) from
         :func:`features`; it is also :math:`\partial A / \partial w_i`.
 
     Returns
