@@ -93,12 +93,20 @@ def build_parser() -> argparse.ArgumentParser:
                    help="overwrite the results already in --out")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
 
-    p = sub.add_parser("video", help="render a GIF of a pendulum or hexapod",
-                       description="Render an animation of one of the two tasks as a GIF.")
-    p.add_argument("task", choices=("pendulum", "hexapod"))
+    p = sub.add_parser("video", help="render a GIF: the free-swinging pendulum (no controller) or "
+                                      "the hexapod's scripted tripod gait",
+                       description="Render an animation of one of the two tasks as a GIF. "
+                                   "pendulum: a free swing with no controller (zero torque, "
+                                   "u = 0 in every frame) from a random start angle; hexapod: the "
+                                   "scripted tripod gait at 1 Hz, not a learned policy. Neither "
+                                   "shows a learned behaviour.")
+    p.add_argument("task", choices=("pendulum", "hexapod"),
+                   help="pendulum: free swing, no controller; hexapod: scripted tripod gait")
     p.add_argument("--out", type=Path, required=True, help="output .gif file")
-    p.add_argument("--seconds", type=float, default=None, help="simulated seconds")
-    p.add_argument("--seed", type=_nonneg_int, default=0)
+    p.add_argument("--seconds", type=float, default=None,
+                   help="simulated seconds (default 10 for the pendulum, 5 for the hexapod)")
+    p.add_argument("--seed", type=_nonneg_int, default=0,
+                   help="seed of the start state (default 0)")
 
     p = sub.add_parser("assignment", help="make student notebooks or grade a submission",
                        description="Course assignments from the reference notebooks.")

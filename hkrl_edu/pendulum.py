@@ -1076,7 +1076,7 @@ def _render_frame(env, theta, u, t):
 
 
 def animate(trajectory_thetas, dt: float, path, *, fps: int = 25, l: float = 1.0,
-            commands=None):
+            commands=None, title: str | None = None):
     """Save a pendulum trajectory as an animated GIF (matplotlib ``PillowWriter``, Agg canvas).
 
     Parameters
@@ -1094,6 +1094,8 @@ def animate(trajectory_thetas, dt: float, path, *, fps: int = 25, l: float = 1.0
         Drawn rod length.
     commands : array_like (T,), optional
         Normalised commands to show as a bar and a number.
+    title : str, optional
+        Written in the top right corner of every frame (what the animation shows).
 
     Returns
     -------
@@ -1114,6 +1116,8 @@ def animate(trajectory_thetas, dt: float, path, *, fps: int = 25, l: float = 1.0
     frames = np.arange(0, th.size, stride)
     artists = _pendulum_figure(l, size_px=300)
     fig = artists[0]
+    if title:
+        fig.text(0.98, 0.98, title, ha="right", va="top", fontsize=10)
 
     def update(i):
         _draw_state(artists, th[i], us[i], i * dt, l)
@@ -1165,4 +1169,5 @@ def video(out_path, seconds: float = 10.0, seed: int = 0, fps: int = 25,
         if terminated or truncated:
             obs, _ = env.reset()
     env.close()
-    return animate(thetas, env.dt, out_path, fps=fps, l=params.l, commands=us)
+    return animate(thetas, env.dt, out_path, fps=fps, l=params.l, commands=us,
+                   title="free swing\nno controller" if policy is None else None)
