@@ -15,8 +15,9 @@ from pathlib import Path
 
 import numpy as np
 
-from hkrl_edu.experiments import CONTROLLERS, checkpoint_rows, occupancy_entropy, t_interval
+from hkrl_edu.experiments import CONTROLLERS, checkpoint_rows, occupancy_entropy
 from hkrl_edu.plotting import plot_hexapod
+from hkrl_edu.stats import t_interval
 
 
 def read_parts(out: Path):
@@ -34,7 +35,8 @@ def read_parts(out: Path):
 
 def interval_cell(per_run) -> str:
     """'mean +- t-interval (run 0 / run 1 / ...)' for two or more runs' means."""
-    return (f"{np.mean(per_run):.4f} +- {t_interval(per_run):.4f} ("
+    half = t_interval(per_run)
+    return (f"{np.mean(per_run):.4f} " + (f"+- {half:.4f}" if half is not None else "(n/a)") + " ("
             + " / ".join(f"{v:.4f}" for v in per_run) + ")")
 
 

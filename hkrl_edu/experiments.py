@@ -39,6 +39,7 @@ import numpy as np
 from hkrl_edu._streams import row_seed
 from hkrl_edu.agents import CONTROLLERS, Learner, PendulumSensors
 from hkrl_edu.ngnet import Grid
+from hkrl_edu.stats import fig4_test, fmt_interval, t_interval
 
 __all__ = [
     "PendulumConfig", "run_pendulum", "summarise_pendulum", "HexapodConfig", "run_hexapod",
@@ -668,7 +669,8 @@ def run_pendulum(cfg: PendulumConfig, out, *, executor=None, workers: int = 1,
 
 
 def summarise_pendulum(data: dict, cfg: PendulumConfig) -> dict:
-    """Mean +- 95% CI of t_up over trial windows, and trials until ten successes (Doya 2000)."""
+    """Mean t_up over trial windows with the Student-t 95 % interval over experiments
+    (:func:`~hkrl_edu.stats.t_interval`), and trials until ten successes (Doya 2000)."""
     out = {}
     T = data[next(iter(data))].shape[1]
     mid = max(1, T // 2)
@@ -677,9 +679,8 @@ def summarise_pendulum(data: dict, cfg: PendulumConfig) -> dict:
         res = {"windows": {}}
         for lo, hi in windows:
             per_exp = np.nanmean(arr[:, lo - 1:hi], axis=1)
-            m = float(per_exp.mean())
-            ci = float(1.96 * per_exp.std(ddof=1) / np.sqrt(len(per_exp))) if len(per_exp) > 1 else 0.0
-            res["windows"][f"{lo}-{hi}"] = {"mean": m, "ci95": ci}
+            res["windows"][f"{lo}-{hi}"] = {"mean": float(per_exp.mean()),
+                                            "ci95": t_interval(per_exp)}
         succ = arr > cfg.success_t_up
         csum = np.cumsum(succ, axis=1)
         tenth = [int(np.argmax(row >= 10)) + 1 if row[-1] >= 10 else None for row in csum]
@@ -999,16 +1000,6 @@ def _machines_used(prev: dict) -> list:
     return machines
 
 
-def t_interval(values) -> float:
-    """Half-width of the Student-t 95 % interval of the mean of ``values`` (0 for one value):
-    t_{0.975, n-1} s / sqrt(n), with t = 4.30 for the paper's 3 runs (not the normal 1.96)."""
-    from scipy.stats import t as student_t
-
-    values = np.asarray(values, dtype=float)
-    n = len(values)
-    return float(student_t.ppf(0.975, n - 1) * values.std(ddof=1) / np.sqrt(n)) if n > 1 else 0.0
-
-
 def summarise_hexapod(data: dict) -> dict:
     """Mean speed over runs in the first, middle and last 200-trial windows, with each run's mean.
 
@@ -1028,6 +1019,11 @@ def summarise_hexapod(data: dict) -> dict:
                                             "ci95": t_interval(per_run),
                                             "per_run": [float(v) for v in per_run]}
         out[c] = res
+    if {"rl", "hk"} <= set(out) and min(len(data["rl"]), len(data["hk"])) >= 2:
+        # the pre-registered test (docs/results.md, "Analysis plan"), on the hk entry
+        out["hk"]["test"] = {
+            w: fig4_test({c: out[c]["windows"][w]["per_run"] for c in ("rl", "hk")})
+            for w in out["hk"]["windows"]}
     return out
 
 
@@ -1051,13 +1047,23 @@ def cli_pendulum(args) -> int:
 
 def _print_summary(task: str, summary: dict, unit: str) -> None:
     for c, res in summary.items():
-        cells = ", ".join(f"trials {w}: {v['mean']:.3f} +- {v['ci95']:.3f}"
+        cells = ", ".join(f"trials {w}: {fmt_interval(v['mean'], v['ci95'])}"
                           for w, v in res["windows"].items())
         print(f"{task} {c}: mean {unit} {cells}")
         if "trials_to_10_successes" in res:
             t = res["trials_to_10_successes"]
-            print(f"  trials to ten successes: median {t['median']} "
-                  f"[{t['min']}-{t['max']}], {t['reached']}/{t['experiments']} reached")
+            if t["reached"]:
+                print(f"  trials to ten successes: median {t['median']} "
+                      f"[{t['min']}-{t['max']}], {t['reached']}/{t['experiments']} reached")
+            else:
+                print(f"  trials to ten successes: median n/a, 0/{t['experiments']} reached")
+        if "test" in res:
+            for w, tst in res["test"].items():
+                mw, ratio = tst["mann_whitney"], tst["ratio_of_means"]
+                print(f"  trials {w}: Mann-Whitney hk > rl U = {mw['U']:.1f}, p = {mw['p']:.4f} "
+                      f"(n = {mw['n_hk']} + {mw['n_rl']}); ratio of means {ratio['ratio']:.2f} "
+                      f"[{ratio['ci95'][0]:.2f}, {ratio['ci95'][1]:.2f}]; "
+                      f"{tst['hk_above_best_rl']}/{tst['n_hk']} hk runs above the best rl run")
 
 
 def cli_hexapod(args) -> int:

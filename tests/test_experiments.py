@@ -359,7 +359,7 @@ def test_hexapod_summary_is_a_student_t_interval_over_runs():
     # s = 1 over runs; t_{0.975, 2} = 4.302653 (tables), not 1.96
     assert cell["ci95"] == pytest.approx(4.302653 / np.sqrt(3), rel=1e-6)
     assert s["401-600"]["mean"] == 12.0
-    assert summarise_hexapod({"rl": arr[:1]})["rl"]["windows"]["1-200"]["ci95"] == 0.0
+    assert summarise_hexapod({"rl": arr[:1]})["rl"]["windows"]["1-200"]["ci95"] is None  # n/a
 
 
 def test_metadata_records_the_machines_of_a_resumed_run():

@@ -1,0 +1,52 @@
+"""The statistics of the reproductions, against scipy.stats and hand-computed values."""
+
+import math
+
+import numpy as np
+import pytest
+
+from hkrl_edu.stats import bootstrap_ratio_ci, fig4_test, fmt_interval, mann_whitney_greater, t_interval
+
+
+def test_t_interval_known_values():
+    # s = 1 for (1, 2, 3): half-width t_{0.975, 2} / sqrt(3), t = 4.302653 (tables)
+    assert t_interval([1.0, 2.0, 3.0]) == pytest.approx(4.302653 / math.sqrt(3), rel=1e-6)
+    # 10 runs: t_{0.975, 9} = 2.262157
+    x = np.arange(10.0)
+    assert t_interval(x) == pytest.approx(2.262157 * x.std(ddof=1) / math.sqrt(10), rel=1e-6)
+    assert t_interval([0.5]) is None
+    assert fmt_interval(0.5, None) == "0.500 (n/a)" and fmt_interval(None, None) == "n/a"
+    assert fmt_interval(0.5, 0.25, 2) == "0.50 +- 0.25"
+
+
+def test_mann_whitney_exact_small_samples():
+    # hk all above rl: U = n_hk n_rl = 9; exact one-sided p = 1 / C(6, 3) = 0.05
+    r = mann_whitney_greater([4.0, 5.0, 6.0], [1.0, 2.0, 3.0])
+    assert r["U"] == 9.0 and r["p"] == pytest.approx(1 / 20)
+    # 2.5 is below 3 and 4: U = 7; U >= 7 in 4 of the C(6, 3) = 20 orderings (U = 9, 8, 7, 7)
+    r = mann_whitney_greater([2.5, 5.0, 6.0], [1.0, 3.0, 4.0])
+    assert r["U"] == 7.0 and r["p"] == pytest.approx(4 / 20)
+    # the reverse ordering is far from significant
+    assert mann_whitney_greater([1.0, 2.0, 3.0], [4.0, 5.0, 6.0])["p"] == pytest.approx(1.0)
+    # 10 against 10, all above: p = 1 / C(20, 10)
+    r = mann_whitney_greater(np.arange(10.0) + 10, np.arange(10.0))
+    assert r["U"] == 100.0 and r["p"] == pytest.approx(1 / math.comb(20, 10))
+
+
+def test_bootstrap_ratio_interval():
+    hk, rl = np.array([2.0, 2.0, 2.0]), np.array([1.0, 1.0, 1.0])
+    b = bootstrap_ratio_ci(hk, rl)
+    assert b["ratio"] == 2.0 and b["ci95"] == [2.0, 2.0]  # no spread, no interval width
+    hk, rl = np.array([1.0, 2.0, 3.0, 4.0]), np.array([1.0, 1.5, 2.0])
+    b = bootstrap_ratio_ci(hk, rl, n_boot=4000)
+    assert b["ratio"] == pytest.approx(2.5 / 1.5)
+    lo, hi = b["ci95"]
+    assert lo < b["ratio"] < hi and lo > 1.0 / 2.0 and hi < 4.0 / 1.0  # within the extreme ratios
+    assert bootstrap_ratio_ci(hk, rl, n_boot=4000) == b  # seeded
+
+
+def test_fig4_test_counts_runs_above_the_best_rl_run():
+    t = fig4_test({"rl": [0.03, 0.04, 0.045], "hk": [0.02, 0.05, 0.09]})
+    assert t["hk_above_best_rl"] == 2 and t["n_hk"] == 3 and t["n_rl"] == 3
+    assert t["significant"] == (t["mann_whitney"]["p"] < 0.05)
+    assert t["mann_whitney"]["U"] == 6.0
