@@ -16,8 +16,8 @@ from pathlib import Path
 import numpy as np
 
 from hkrl_edu.experiments import CONTROLLERS, checkpoint_rows, occupancy_entropy
+from hkrl_edu.experiments.stats import t_interval
 from hkrl_edu.plotting import plot_hexapod
-from hkrl_edu.stats import t_interval
 
 
 def read_parts(out: Path):

@@ -153,10 +153,8 @@ def _dispatch(args) -> int | None:
             return 0
         print(equations.table(markdown=args.markdown))
         return 0
-    if args.command in ("pendulum", "hexapod", "quickstart"):
-        from hkrl_edu import experiments
-
-        return getattr(experiments, f"cli_{args.command}")(args)
+    if args.command in _EXPERIMENTS:
+        return _EXPERIMENTS[args.command](args)
     if args.command == "video":
         import importlib
 
@@ -170,6 +168,92 @@ def _dispatch(args) -> int | None:
 
         return getattr(grading, f"cli_{args.action}")(args)
     raise AssertionError(args.command)  # pragma: no cover
+
+
+# ----------------------------------------------------------------------------------------------
+# the experiment handlers
+# ----------------------------------------------------------------------------------------------
+def _controllers(arg: str) -> tuple:
+    from hkrl_edu.agents import CONTROLLERS
+
+    return CONTROLLERS if arg == "both" else (arg,)
+
+
+def cli_pendulum(args) -> int:
+    from hkrl_edu.experiments import PendulumConfig, config_from_overrides, run_pendulum
+
+    base = dict(experiments=args.experiments, trials=args.trials, seed=args.seed,
+                controllers=_controllers(args.controller))
+    cfg = config_from_overrides(PendulumConfig, base, args.set)
+    summary = run_pendulum(cfg, args.out, workers=args.workers, resume=args.resume,
+                           force=args.force, progress=not args.no_progress)
+    _print_summary("pendulum", summary, "t_up (s)")
+    print(f"wrote {args.out}/pendulum.csv, pendulum.png, pendulum.json")
+    return 0
+
+
+def _print_summary(task: str, summary: dict, unit: str) -> None:
+    from hkrl_edu.experiments.stats import fmt_interval
+
+    for c, res in summary.items():
+        cells = ", ".join(f"trials {w}: {fmt_interval(v['mean'], v['ci95'])}"
+                          for w, v in res["windows"].items())
+        print(f"{task} {c}: mean {unit} {cells}")
+        if "trials_to_10_successes" in res:
+            t = res["trials_to_10_successes"]
+            if t["reached"]:
+                print(f"  trials to ten successes: median {t['median']} "
+                      f"[{t['min']}-{t['max']}], {t['reached']}/{t['experiments']} reached")
+            else:
+                print(f"  trials to ten successes: median n/a, 0/{t['experiments']} reached")
+        if "test" in res:
+            for w, tst in res["test"].items():
+                mw, ratio = tst["mann_whitney"], tst["ratio_of_means"]
+                print(f"  trials {w}: Mann-Whitney hk > rl U = {mw['U']:.1f}, p = {mw['p']:.4f} "
+                      f"(n = {mw['n_hk']} + {mw['n_rl']}); ratio of means {ratio['ratio']:.2f} "
+                      f"[{ratio['ci95'][0]:.2f}, {ratio['ci95'][1]:.2f}]; "
+                      f"{tst['hk_above_best_rl']}/{tst['n_hk']} hk runs above the best rl run")
+
+
+def cli_hexapod(args) -> int:
+    from hkrl_edu.experiments import HexapodConfig, config_from_overrides, run_hexapod
+
+    base = dict(runs=args.runs, trials=args.trials, seed=args.seed,
+                controllers=_controllers(args.controller), no_restart=args.no_restart)
+    cfg = config_from_overrides(HexapodConfig, base, args.set)
+    summary = run_hexapod(cfg, args.out, workers=args.workers, resume=args.resume,
+                          force=args.force, progress=not args.no_progress)
+    _print_summary("hexapod", summary, "speed (m/s)")
+    print(f"wrote {args.out}/hexapod.csv, hexapod.png, hexapod.json")
+    return 0
+
+
+def cli_quickstart(args) -> int:
+    import time
+
+    from hkrl_edu.experiments import HexapodConfig, PendulumConfig, run_hexapod, run_pendulum
+
+    out = Path(args.out)
+    t0 = time.time()
+    print("Fig. 2 (classroom scale): pendulum swing-up, 10 experiments x 60 trials per controller")
+    resume, force = getattr(args, "resume", False), getattr(args, "force", False)
+    if out.exists() and any(out.iterdir()) and not (resume or force):
+        raise ValueError(f"--out {out} already holds results; pass --resume to continue them or "
+                         "--force to overwrite them")
+    cfg = PendulumConfig(experiments=10, trials=60, seed=args.seed, batch_size=10)
+    summary = run_pendulum(cfg, out / "pendulum", workers=args.workers, resume=resume,
+                           force=force, progress=not args.no_progress)
+    _print_summary("pendulum", summary, "t_up (s)")
+    print("Fig. 4 (classroom scale): hexapod walking, 1 run x 6 trials of 10 s per controller")
+    hcfg = HexapodConfig(runs=1, trials=6, trial_duration=10.0, seed=args.seed)
+    hsummary = run_hexapod(hcfg, out / "hexapod", workers=args.workers, resume=resume,
+                           force=force, progress=not args.no_progress)
+    _print_summary("hexapod", hsummary, "speed (m/s)")
+    print(f"quickstart done in {time.time() - t0:.0f} s; figures in {out}")
+    return 0
+
+
+_EXPERIMENTS = {"pendulum": cli_pendulum, "hexapod": cli_hexapod, "quickstart": cli_quickstart}
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -13,7 +13,6 @@ from hkrl_edu.cli import main
 from hkrl_edu.experiments import (
     HexapodConfig,
     PendulumConfig,
-    _check_resume_config,
     hexapod_job,
     load_csv,
     occupancy_entropy,
@@ -22,6 +21,7 @@ from hkrl_edu.experiments import (
     run_hexapod,
     run_pendulum,
 )
+from hkrl_edu.experiments.runner import _check_resume_config
 
 TINY = dict(experiments=3, trials=4, batch_size=2, trial_duration=2.0, checkpoint_steps=50)
 
@@ -271,7 +271,6 @@ def test_resume_accepts_a_field_added_later_at_its_default(tmp_path):
     """A run started before a config field existed resumes when that field keeps its default."""
     import dataclasses
 
-    from hkrl_edu.experiments import _check_resume_config
 
     old = dataclasses.asdict(PendulumConfig())
     del old["hk_timing"]
@@ -289,7 +288,7 @@ def _long_job(cfg, name, index, size, out):
     import os
     import time as _time
 
-    from hkrl_edu.experiments import _check_stop
+    from hkrl_edu.experiments.runner import _check_stop
 
     folder = __import__("pathlib").Path(out)
     (folder / f"{name}_{index}.pid").write_text(str(os.getpid()))
@@ -367,7 +366,7 @@ def test_metadata_records_the_machines_of_a_resumed_run():
     # change of CPU or numpy SIMD level on --resume is warned about
     import warnings
 
-    from hkrl_edu import experiments as ex
+    from hkrl_edu.experiments import fig4 as ex
 
     here = ex._machine()
     assert here["cpu"] and isinstance(here["numpy_simd"], list)

@@ -5,7 +5,13 @@ import math
 import numpy as np
 import pytest
 
-from hkrl_edu.stats import bootstrap_ratio_ci, fig4_test, fmt_interval, mann_whitney_greater, t_interval
+from hkrl_edu.experiments.stats import (
+    bootstrap_ratio_ci,
+    fig4_test,
+    fmt_interval,
+    mann_whitney_greater,
+    t_interval,
+)
 
 
 def test_t_interval_known_values():

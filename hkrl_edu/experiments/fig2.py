@@ -1,0 +1,283 @@
+"""Fig. 2: the pendulum swing-up, rl against hk (the paper's Section 4 and its Fig. 2 caption)."""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+
+from hkrl_edu._streams import row_seed
+from hkrl_edu.agents import CONTROLLERS, Learner, PendulumSensors
+from hkrl_edu.experiments.runner import (
+    _check_controllers,
+    _check_resume_config,
+    _check_stop,
+    _job_part,
+    _jsonable,
+    _restart_part,
+    _rng_state,
+    _set_rng_state,
+    _versions,
+    atomic_write,
+    batch_ranges,
+    load_csv,
+    merge_parts,
+    prepare_out,
+    read_row_checkpoints,
+    run_jobs,
+    slice_row,
+    stack_rows,
+    write_row_checkpoint,
+)
+from hkrl_edu.experiments.stats import t_interval
+from hkrl_edu.ngnet import Grid
+
+__all__ = ["PendulumConfig", "pendulum_job", "run_pendulum", "summarise_pendulum",
+           "PENDULUM_HEADER"]
+
+
+@dataclass
+class PendulumConfig:
+    """Fig. 2: pendulum swing-up.  Defaults: the paper's caption; Doya (2000) where it is silent."""
+
+    # -- scale --
+    experiments: int = 50          #: independent experiments per controller (paper: 50)
+    trials: int = 400              #: trials per experiment (paper: 400)
+    seed: int = 0                  #: root seed; experiment e uses SeedSequence(seed, spawn_key=(e,))
+    batch_size: int = 50           #: experiments per vectorised job: speed only, not the results
+    controllers: tuple = ("rl", "hk")  #: which probes to run
+    checkpoint_steps: int = 2000   #: control steps between checkpoints
+    # -- task (paper Fig. 2 caption; Doya 2000) --
+    m: float = 1.0                 #: pendulum mass (kg)
+    g: float = 9.8                 #: gravitational acceleration (m/s^2), the paper's gamma
+    l: float = 1.0                 #: length (m)
+    mu: float = 0.01               #: friction coefficient (N m s)
+    u_max: float = 5.0             #: torque limit (N m), < m g l
+    dt: float = 0.02               #: control and learning time step (s)
+    trial_duration: float = 20.0   #: trial length (s)
+    penalty_duration: float = 1.0  #: reward -1 for this long after over-rotation (s)
+    theta_limit: float = 5 * np.pi  #: over-rotation threshold on the unwrapped angle (rad)
+    success_t_up: float = 10.0     #: a trial with t_up above this is a success (Doya 2000)
+    # -- actor-critic (paper; Doya's rates) --
+    tau: float = 1.0               #: discount time constant (s)
+    sigma0: float = 0.5            #: maximal probe strength
+    V0: float = -1.0               #: value at which the probe is full (paper: -1; Doya: 0)
+    V1: float = 1.0                #: value at which the probe vanishes
+    eta_A: float = 5.0             #: actor rate (Doya 2000; the paper gives none)
+    eta_C: float = 1.0             #: critic rate (Doya 2000; the paper gives none)
+    kappa: float | None = None     #: eligibility-trace time constant (s); None = TD(0), Eq. (12)
+    n_grid: int = 15               #: NGnet centres per dimension (15 x 15)
+    omega_max: float = 2 * np.pi   #: NGnet omega range [-omega_max, omega_max] (paper: 2 pi)
+    width_factor: float = 1.0      #: NGnet widths as a multiple of the grid spacing
+    tau_n: float = 0.1             #: correlation time of the coloured noise (s) (rl)
+    # -- homeokinetic probe (hk) --
+    eps_C: float = 0.01            #: controller rate (paper Fig. 2 caption)
+    eps_D: float = 0.1             #: model rate (not in the paper; LpzRobots' default)
+    c_init: float = 1.0            #: C = c_init on the angle channel (LpzRobots NStep)
+    hk_mode: str = "robust"        #: "robust" (LpzRobots safeguards) or "exact"
+    model_input: str = "u"         #: "u" (Eq. 7: executed command) or "y" (probe K(x), Fig. 1)
+    lambda_R: float = 1e-3         #: regularisation of (R R^T + lambda I)^-1 (robust)
+    hk_omega_scale: float = 2 * np.pi  #: the HK sees omega / hk_omega_scale
+    hk_timing: str = "lpz"         #: dC time indices: "lpz" (g, g', x at z_t) or "paper" (at z_{t-1})
+
+    def __post_init__(self):
+        from hkrl_edu._validate import check_int, check_positive
+
+        for name in ("experiments", "trials", "batch_size", "checkpoint_steps", "n_grid"):
+            check_int(name, getattr(self, name), lo=2 if name == "n_grid" else 1)
+        check_int("seed", self.seed, lo=0)
+        for name in ("m", "g", "l", "u_max", "dt", "trial_duration", "tau", "eta_C", "tau_n",
+                     "omega_max", "width_factor", "theta_limit", "hk_omega_scale"):
+            check_positive(name, getattr(self, name))
+        self.controllers = _check_controllers(self.controllers)
+        if self.hk_timing not in ("lpz", "paper"):
+            raise ValueError(f"hk_timing must be 'lpz' or 'paper', got {self.hk_timing!r}")
+
+    # -- builders --
+    def params(self):
+        from hkrl_edu.pendulum import PendulumParams
+
+        return PendulumParams(m=self.m, g=self.g, l=self.l, mu=self.mu, u_max=self.u_max)
+
+    def learner(self, controller: str, batch: int, seeds=None) -> Learner:
+        """The learners of ``batch`` experiments; ``seeds`` their streams (row_seed by default)."""
+        if seeds is None:
+            seeds = [row_seed(self.seed, e, CONTROLLERS.index(controller)) for e in range(batch)]
+        grid = Grid.pendulum(self.n_grid, self.omega_max, self.width_factor)
+        ac = dict(dt=self.dt, tau=self.tau, eta_A=self.eta_A, eta_C=self.eta_C,
+                  sigma0=self.sigma0, V0=self.V0, V1=self.V1, kappa=self.kappa)
+        hk = dict(eps_C=self.eps_C, eps_D=self.eps_D, c_init=self.c_init, mode=self.hk_mode,
+                  model_input=self.model_input, timing=self.hk_timing)
+        if self.hk_mode == "robust":
+            hk["lambda_R"] = self.lambda_R
+        return Learner(controller, grid, PendulumSensors(self.hk_omega_scale), batch, ac=ac,
+                       tau_n=self.tau_n, hk=hk, seeds=seeds)
+
+    def jobs(self):
+        """(controller, first experiment, batch size) for every job."""
+        return [(c, start, size) for c in self.controllers
+                for start, size in batch_ranges(self.experiments, self.batch_size)]
+
+
+
+PENDULUM_HEADER = "controller,experiment,trial,t_up"
+
+
+def _pendulum_resets(cfg: PendulumConfig, start: int, size: int) -> list:
+    # experiment e's start angles: SeedSequence(seed, spawn_key=(e,)); the same for both
+    # controllers, so rl and hk see the same sequence of initial states (a paired comparison)
+    return [np.random.default_rng(np.random.SeedSequence(cfg.seed, spawn_key=(start + i,)))
+            for i in range(size)]
+
+
+_PENDULUM_ENV_ROW = ("steps", "steps_up", "over_rotated", "penalty_left")
+
+
+def _pendulum_env_rows(env, i: int) -> dict:
+    return {"y": env._y[:, i].copy(), **{k: getattr(env, k)[i].copy() for k in _PENDULUM_ENV_ROW}}
+
+
+def _set_pendulum_env_row(env, i: int, row: dict) -> None:
+    env._y[:, i] = row["y"]
+    for k in _PENDULUM_ENV_ROW:
+        getattr(env, k)[i] = row[k]
+
+
+def pendulum_job(cfg: PendulumConfig, controller: str, start: int, size: int, out: str,
+                 resume: bool, stop_after_steps: int | None = None) -> str:
+    """Run experiments ``start .. start + size - 1`` of one controller as one vectorised batch.
+
+    Returns the CSV part's path. Each experiment's numbers depend only on the configuration, the
+    seed and its index (not on ``size``): its start angles, its learner streams and its state are
+    its own. The checkpoint holds every row's state separately (with the CSV lines of its finished
+    trials), so ``--resume`` continues a run whatever ``batch_size`` it is given.
+
+    ``stop_after_steps`` interrupts the job (``KeyboardInterrupt``) after that many control steps,
+    right after a checkpoint; the tests use it to stand in for a killed run.
+    """
+    from hkrl_edu.pendulum import PendulumSwingUpBatch
+
+    part_path, ckpt_path = _job_part(out, controller, start, size)
+    cid = CONTROLLERS.index(controller)
+    index = list(range(start, start + size))
+    env = PendulumSwingUpBatch(size, cfg.params(), dt=cfg.dt, trial_duration=cfg.trial_duration,
+                               penalty_duration=cfg.penalty_duration, theta_limit=cfg.theta_limit)
+    learner = cfg.learner(controller, size, seeds=[row_seed(cfg.seed, e, cid) for e in index])
+    resets = _pendulum_resets(cfg, start, size)
+    # a fresh start for every row; rows with a checkpoint then take their saved state
+    trial = np.zeros(size, dtype=int)
+    progress = np.zeros(size, dtype=np.int64)  # each row's control steps so far
+    lines = [[] for _ in index]
+    obs = env.reset(resets)
+    learner.start_trial()
+    u = learner.step(obs, np.zeros(size), learn=False, learn_probe=False)
+    saved = read_row_checkpoints(Path(out) / "parts", controller) if resume else {}
+    if any(e in saved for e in index):
+        state = learner.get_state()
+        rows = [slice_row(state, i) for i in range(size)]
+        for i, e in enumerate(index):
+            if e in saved:
+                row = saved[e]
+                rows[i] = row["learner"]
+                _set_pendulum_env_row(env, i, row["env"])
+                _set_rng_state(resets[i], row["reset_rng"])
+                trial[i], u[i], progress[i] = row["trial"], row["u"], row["progress"]
+                lines[i] = list(row["lines"])
+        learner.set_state(stack_rows(rows))
+    if np.all(trial >= cfg.trials):
+        _restart_part(part_path, PENDULUM_HEADER, [ln for rl in lines for ln in rl]).close()
+        return str(part_path)
+    csv = _restart_part(part_path, PENDULUM_HEADER, [ln for rl in lines for ln in rl])
+
+    def checkpoint():
+        csv.flush()
+        state = learner.get_state()
+        write_row_checkpoint(ckpt_path, {
+            e: {"progress": int(progress[i]), "trial": int(trial[i]), "u": u[i].copy(),
+                "lines": list(lines[i]), "learner": slice_row(state, i),
+                "env": _pendulum_env_rows(env, i), "reset_rng": _rng_state(resets[i])}
+            for i, e in enumerate(index)})
+
+    steps = 0
+    try:
+        while np.any(trial < cfg.trials):
+            _check_stop()
+            obs, r, done, info = env.step(u)
+            steps += 1
+            progress += 1
+            fin = done & (trial < cfg.trials)
+            for i in np.flatnonzero(fin):
+                line = f"{controller},{start + i},{trial[i] + 1},{info['t_up'][i]:.2f}"
+                csv.write(line)
+                lines[i].append(line)
+            trial[fin] += 1
+            obs_new = env.reset(resets, rows=done) if done.any() else None
+            u = learner.step(obs, r, learn=True, learn_probe=~info["penalised"],
+                             new_trial=done, obs_new=obs_new)
+            if steps % cfg.checkpoint_steps == 0:
+                checkpoint()
+                if stop_after_steps is not None and steps >= stop_after_steps:
+                    raise KeyboardInterrupt(f"stopped after {steps} steps (test)")
+        checkpoint()
+    finally:
+        csv.close()
+    return str(part_path)
+
+
+def run_pendulum(cfg: PendulumConfig, out, *, executor=None, workers: int = 1,
+                 resume: bool = False, force: bool = False, progress: bool = True) -> dict:
+    """Run Fig. 2 as configured; write CSV, JSON and figure to ``out``; return the summary."""
+    out = prepare_out(Path(out), resume, force, "pendulum")
+    _check_resume_config(out, "pendulum", cfg)
+    jobs = [(cfg, c, start, size) for c, start, size in cfg.jobs()]
+    t0 = time.time()
+    prev_wall = 0.0
+    meta_path = out / "pendulum.json"
+    if resume and meta_path.exists():
+        prev_wall = json.loads(meta_path.read_text()).get("wall_time_s", 0.0)
+    total = cfg.experiments * cfg.trials * len(cfg.controllers)
+    run_jobs(pendulum_job, [j + (str(out), resume) for j in jobs], out, total,
+             executor=executor, workers=workers, progress=progress, desc="pendulum trials")
+    csv_path = merge_parts(out, "pendulum", PENDULUM_HEADER, jobs)
+    wall = prev_wall + time.time() - t0
+    summary = summarise_pendulum(load_csv(csv_path), cfg)
+    meta = {"task": "pendulum", "config": _jsonable(asdict(cfg)), "seed": cfg.seed,
+            "versions": _versions(), "wall_time_s": wall, "workers": workers,
+            "summary": summary, "command": " ".join(sys.argv)}
+    atomic_write(meta_path, json.dumps(meta, indent=2).encode())
+    from hkrl_edu import plotting
+
+    plotting.plot_pendulum(load_csv(csv_path), out / "pendulum.png", cfg)
+    return summary
+
+
+def summarise_pendulum(data: dict, cfg: PendulumConfig) -> dict:
+    """Mean t_up over trial windows with the Student-t 95 % interval over experiments
+    (:func:`~hkrl_edu.experiments.stats.t_interval`), and trials until ten successes (Doya 2000)."""
+    out = {}
+    T = data[next(iter(data))].shape[1]
+    mid = max(1, T // 2)
+    windows = [(1, min(20, T)), (max(1, mid - 19), mid), (max(1, T - 19), T)]
+    for c, arr in data.items():
+        res = {"windows": {}}
+        for lo, hi in windows:
+            per_exp = np.nanmean(arr[:, lo - 1:hi], axis=1)
+            res["windows"][f"{lo}-{hi}"] = {"mean": float(per_exp.mean()),
+                                            "ci95": t_interval(per_exp)}
+        succ = arr > cfg.success_t_up
+        csum = np.cumsum(succ, axis=1)
+        tenth = [int(np.argmax(row >= 10)) + 1 if row[-1] >= 10 else None for row in csum]
+        reached = [t for t in tenth if t is not None]
+        res["trials_to_10_successes"] = {
+            "median": float(np.median(reached)) if reached else None,
+            "min": min(reached) if reached else None, "max": max(reached) if reached else None,
+            "reached": len(reached), "experiments": len(tenth)}
+        res["success_fraction_last20"] = float(succ[:, -20:].mean())
+        out[c] = res
+    return out
+
+

@@ -1,0 +1,363 @@
+"""Fig. 4: the hexapod walking task, rl against hk (the paper's Section 4 and its Fig. 4)."""
+
+from __future__ import annotations
+
+import json
+import platform
+import sys
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+
+from hkrl_edu._streams import row_seed
+from hkrl_edu.agents import CONTROLLERS, Learner
+from hkrl_edu.experiments.runner import (
+    _check_controllers,
+    _check_resume_config,
+    _check_stop,
+    _job_part,
+    _jsonable,
+    _machine,
+    _restart_part,
+    _versions,
+    atomic_write,
+    batch_ranges,
+    load_csv,
+    merge_parts,
+    prepare_out,
+    read_row_checkpoints,
+    run_jobs,
+    slice_row,
+    stack_rows,
+    write_row_checkpoint,
+)
+from hkrl_edu.experiments.stats import fig4_test, occupancy_entropy, t_interval
+from hkrl_edu.ngnet import Grid
+
+__all__ = ["HexapodConfig", "hexapod_job", "run_hexapod", "summarise_hexapod", "trial_seed",
+           "HEXAPOD_HEADER"]
+
+
+@dataclass
+class HexapodConfig:
+    """Fig. 4: hexapod walking.  Defaults: the paper where it speaks (4000 trials x 3 runs, 20 s
+    trials, eps_C = 0.1, 15 x 15 per-axis NGnets); our measured choices where it is silent."""
+
+    # -- scale --
+    runs: int = 3                  #: independent runs per controller (paper: 3)
+    trials: int = 4000             #: trials per run (paper: 4000)
+    seed: int = 0                  #: root seed; trial k of run r starts from SeedSequence(seed, (r, k))
+    controllers: tuple = ("rl", "hk")  #: which probes to run
+    batch_size: int = 5            #: runs per job, one batched learner: speed only, not the results
+    checkpoint_trials: int = 5     #: trials between checkpoints
+    no_restart: bool = False       #: one continuous run: the robot is never reset between trials
+    # -- task --
+    trial_duration: float = 20.0   #: trial length (s), paper
+    physics_hz: int = 200          #: physics rate (Hz); 4 substeps per control step
+    control_hz: int = 50           #: control and learning rate (Hz), dt = 0.02 s as for the pendulum
+    # -- actor-critic --
+    tau: float = 1.0               #: discount time constant (s)
+    sigma0: float = 0.5            #: maximal probe strength (as the pendulum)
+    V0: float = 0.0                #: value (m/s x s) at which the probe is full: standing still
+    V1: float = 0.3                #: value at which the probe vanishes: about the tripod gait's speed
+    eta_A: float = 5.0             #: actor rate (as the pendulum)
+    eta_C: float = 1.0 / 12        #: critic rate per axis NGnet (the additive critic sums 12 nets)
+    kappa: float | None = None     #: eligibility-trace time constant (s); None = TD(0)
+    n_grid: int = 15               #: NGnet centres per dimension (15 x 15 per axis, paper)
+    omega_max: float = 1.25 * np.pi  #: NGnet omega range [-5 pi/4, 5 pi/4] (paper)
+    width_factor: float = 1.0      #: NGnet widths as a multiple of the grid spacing
+    tau_n: float = 0.1             #: correlation time of the coloured noise (s) (rl)
+    # -- homeokinetic probe (hk), n = m = 12 --
+    eps_C: float = 0.1             #: controller rate (paper, Fig. 4 caption)
+    eps_D: float = 0.1             #: model rate (not in the paper; LpzRobots' default)
+    c_init: float = 1.0            #: C = c_init I (LpzRobots NStep)
+    hk_mode: str = "robust"        #: "robust" (LpzRobots safeguards) or "exact"
+    model_input: str = "y"         #: "y" (the probe K(x), Fig. 1): the model then sees sigma
+    lambda_R: float = 1e-3         #: regularisation of (R R^T + lambda I)^-1 (robust)
+    hk_sensor_noise: float = 0.05  #: std of noise on the HK's sensors; the standing robot is a
+                                   #: fixed point that a noise-free controller never leaves
+    hk_timing: str = "lpz"         #: dC time indices: "lpz" (g, g', x at z_t) or "paper" (at z_{t-1})
+
+    def __post_init__(self):
+        from hkrl_edu._validate import check_int, check_positive
+
+        for name in ("runs", "trials", "batch_size", "checkpoint_trials", "physics_hz",
+                     "control_hz"):
+            check_int(name, getattr(self, name), lo=1)
+        check_int("seed", self.seed, lo=0)
+        check_int("n_grid", self.n_grid, lo=2)
+        for name in ("trial_duration", "tau", "eta_C", "tau_n", "omega_max", "width_factor"):
+            check_positive(name, getattr(self, name))
+        self.controllers = _check_controllers(self.controllers)
+        if self.hk_timing not in ("lpz", "paper"):
+            raise ValueError(f"hk_timing must be 'lpz' or 'paper', got {self.hk_timing!r}")
+
+    def learner(self, controller: str, batch: int = 1, seeds=None) -> Learner:
+        """The learners of ``batch`` runs; ``seeds`` their streams (row_seed of runs 0.. by default)."""
+        from hkrl_edu.agents import HexapodSensors
+        from hkrl_edu.hexapod import AXIS_LIMITS
+
+        grid = Grid.hexapod(AXIS_LIMITS, self.n_grid, self.omega_max, self.width_factor)
+        ac = dict(dt=1.0 / self.control_hz, tau=self.tau, eta_A=self.eta_A, eta_C=self.eta_C,
+                  sigma0=self.sigma0, V0=self.V0, V1=self.V1, kappa=self.kappa)
+        hk = dict(eps_C=self.eps_C, eps_D=self.eps_D, c_init=self.c_init, mode=self.hk_mode,
+                  model_input=self.model_input, sensor_noise=self.hk_sensor_noise,
+                  timing=self.hk_timing)
+        if self.hk_mode == "robust":
+            hk["lambda_R"] = self.lambda_R
+        if seeds is None:
+            seeds = [row_seed(self.seed, r, CONTROLLERS.index(controller)) for r in range(batch)]
+        return Learner(controller, grid, HexapodSensors(AXIS_LIMITS), batch, ac=ac,
+                       tau_n=self.tau_n, hk=hk, seeds=seeds)
+
+    def env(self):
+        from hkrl_edu.hexapod import HexapodEnv
+
+        return HexapodEnv(physics_hz=self.physics_hz, control_hz=self.control_hz,
+                          trial_duration=self.trial_duration, no_restart=self.no_restart)
+
+    def jobs(self):
+        """(controller, first run, batch size) for every job, so that rl and hk progress together."""
+        return [(c, start, size) for start, size in batch_ranges(self.runs, self.batch_size)
+                for c in self.controllers]
+
+
+HEXAPOD_HEADER = "controller,run,trial,mean_speed"
+
+
+def trial_seed(seed: int, run: int, trial: int) -> int:
+    """The reset seed of trial ``trial`` of run ``run`` (the same for both controllers)."""
+    return int(np.random.SeedSequence(seed, spawn_key=(run, trial)).generate_state(1)[0])
+
+
+def _occupancy_cells(grid: Grid):
+    """Per dimension (lo, hi - lo, n) of the centres, for :func:`_occupancy_index`."""
+    return [(c[..., 0], c[..., -1] - c[..., 0], c.shape[-1]) for c in grid.centres]
+
+
+def _occupancy_index(x, grid: Grid, cells=None):
+    """Index of the nearest grid cell of each axis's (theta, omega), shape (12,).
+
+    ``cells`` is ``_occupancy_cells(grid)``, computed once per run (it is the same every step).
+    """
+    idx = []
+    for d, (lo, span, n) in enumerate(cells or _occupancy_cells(grid)):
+        k = np.rint((x[..., d] - lo) / span * (n - 1)).astype(int)
+        idx.append(np.minimum(np.maximum(k, 0), n - 1))
+    return idx[0] * grid.centres[1].shape[-1] + idx[1]
+
+
+def hexapod_job(cfg: HexapodConfig, controller: str, start: int, size: int, out: str,
+                resume: bool, stop_after_trials: int | None = None) -> str:
+    """Run runs ``start .. start + size - 1`` of one controller as one batched learner.
+
+    Returns the CSV part's path. Each run has its own PyBullet client (one HexapodEnv per run), its
+    own learner row and stream, and its trials start from ``env.reset(seed=trial_seed(...))``, which
+    is bitwise independent of the env's history: a run's numbers do not depend on the runs it
+    shares the batch with, and a resumed run equals an uninterrupted one. Checkpoints, at trial
+    boundaries, hold each run's learner row, occupancy counts and CSV lines separately, so a run
+    may resume with another ``batch_size``. With ``no_restart`` the robot is never reset, so a
+    resume cannot be exact and is refused.
+    """
+    part_path, ckpt_path = _job_part(out, controller, start, size)
+    cid = CONTROLLERS.index(controller)
+    runs = list(range(start, start + size))
+    learner = cfg.learner(controller, size, seeds=[row_seed(cfg.seed, r, cid) for r in runs])
+    grid = learner.ac.grid
+    counts = np.zeros((size, 12, grid.size), dtype=np.int64)
+    trial = np.zeros(size, dtype=int)  # each run's finished trials
+    lines = [[] for _ in runs]
+    saved = read_row_checkpoints(Path(out) / "parts", controller) if resume else {}
+    if saved and cfg.no_restart and any(r in saved for r in runs):
+        raise ValueError("--resume is not possible with --no-restart (the robot's state "
+                         "between trials is not checkpointed); start again with --force")
+    envs = []
+    try:
+        envs = [cfg.env() for _ in runs]
+        obs = np.stack([env.reset(seed=trial_seed(cfg.seed, r, 0))[0].astype(float)
+                        for env, r in zip(envs, runs)])
+        learner.start_trial()
+        u = learner.step(obs, np.zeros(size), learn=False, learn_probe=False)
+        if any(r in saved for r in runs):
+            state = learner.get_state()
+            rows = [slice_row(state, i) for i in range(size)]
+            for i, r in enumerate(runs):
+                if r in saved:
+                    row = saved[r]
+                    rows[i] = row["learner"]
+                    trial[i], u[i], counts[i] = row["trial"], row["u"], row["counts"]
+                    lines[i] = list(row["lines"])
+                    # the trial to continue: u was chosen on its first observation
+                    if trial[i] < cfg.trials:
+                        envs[i].reset(seed=trial_seed(cfg.seed, r, int(trial[i])))
+            learner.set_state(stack_rows(rows))
+        csv = _restart_part(part_path, HEXAPOD_HEADER, [ln for rl in lines for ln in rl])
+    except BaseException:
+        for env in envs:
+            env.close()
+        raise
+
+    def checkpoint():
+        # at a trial boundary: the learner has already chosen each new trial's first command u
+        csv.flush()
+        state = learner.get_state()
+        write_row_checkpoint(ckpt_path, {
+            r: {"progress": int(trial[i]), "trial": int(trial[i]), "u": u[i].copy(),
+                "lines": list(lines[i]), "learner": slice_row(state, i),
+                "counts": counts[i].copy()}
+            for i, r in enumerate(runs)})
+
+    idx12 = np.arange(12)
+    cells = _occupancy_cells(grid)
+    rewards = np.zeros(size)
+    done_here = 0
+    try:
+        while np.any(trial < cfg.trials):
+            _check_stop()
+            truncated = np.zeros(size, dtype=bool)
+            while not truncated.any():
+                for i, env in enumerate(envs):
+                    o, rewards[i], _, truncated[i], info = env.step(u[i])
+                    obs[i] = o
+                    if truncated[i]:
+                        speed = info["mean_speed"]
+                        if trial[i] < cfg.trials:
+                            line = f"{controller},{runs[i]},{trial[i] + 1},{speed:.6f}"
+                            csv.write(line)
+                            lines[i].append(line)
+                x = learner.sensors.net_input(obs)
+                for i in np.flatnonzero(trial < cfg.trials):
+                    counts[i, idx12, _occupancy_index(x[i], grid, cells)] += 1
+                new = obs_new = None
+                if truncated.any():
+                    if not truncated.all():
+                        raise RuntimeError("the runs of a batch must end their trials together")
+                    trial += 1
+                    if not cfg.no_restart:
+                        obs_new = np.stack([
+                            env.reset(seed=trial_seed(cfg.seed, r, int(k)))[0].astype(float)
+                            for env, r, k in zip(envs, runs, trial)])
+                        new = np.ones(size, dtype=bool)
+                u = learner.step(obs, rewards.copy(), new_trial=new, obs_new=obs_new)
+            done_here += 1
+            if done_here % cfg.checkpoint_trials == 0 or np.all(trial >= cfg.trials):
+                checkpoint()
+                if stop_after_trials is not None and done_here >= stop_after_trials:
+                    raise KeyboardInterrupt(f"stopped after {done_here} trials (test)")
+    finally:
+        csv.close()
+        for env in envs:
+            env.close()
+    for i, r in enumerate(runs):
+        np.save(Path(out) / "parts" / f"{controller}_{r}.occupancy.npy", counts[i])
+    return str(part_path)
+
+
+def run_hexapod(cfg: HexapodConfig, out, *, executor=None, workers: int = 1, resume: bool = False,
+                force: bool = False, progress: bool = True) -> dict:
+    """Run Fig. 4 as configured; write CSV, JSON and figure to ``out``; return the summary."""
+    out = prepare_out(Path(out), resume, force, "hexapod")
+    _check_resume_config(out, "hexapod", cfg)
+    jobs = [(cfg, c, start, size) for c, start, size in cfg.jobs()]
+    t0 = time.time()
+    meta_path = out / "hexapod.json"
+    prev = json.loads(meta_path.read_text()) if (resume and meta_path.exists()) else {}
+    prev_wall = prev.get("wall_time_s", 0.0)
+    machines = _machines_used(prev)
+    total = cfg.runs * cfg.trials * len(cfg.controllers)
+    last = [0.0]
+
+    def record_wall(every: float = 60.0):
+        # the wall time so far, also while running (a killed run keeps it), so --resume adds up
+        now = time.time()
+        if now - last[0] < every:
+            return
+        last[0] = now
+        meta = json.loads(meta_path.read_text()) if meta_path.exists() else {}
+        meta.update({"task": "hexapod", "config": _jsonable(asdict(cfg)),
+                     "seed": cfg.seed, "versions": _versions(),
+                     "wall_time_s": prev_wall + now - t0, "workers": workers,
+                     "machines": machines, "command": " ".join(sys.argv)})
+        atomic_write(meta_path, json.dumps(meta, indent=2).encode())
+
+    try:
+        run_jobs(hexapod_job, [j + (str(out), resume) for j in jobs], out, total,
+                 executor=executor, workers=workers, progress=progress, desc="hexapod trials",
+                 on_poll=record_wall)
+    finally:
+        record_wall(every=0.0)
+    csv_path = merge_parts(out, "hexapod", HEXAPOD_HEADER, jobs)
+    data = load_csv(csv_path)
+    summary = summarise_hexapod(data)
+    coverage = {}
+    for c in cfg.controllers:
+        for r in range(cfg.runs):
+            f = out / "parts" / f"{c}_{r}.occupancy.npy"
+            if not f.exists():
+                continue
+            h = occupancy_entropy(np.load(f))
+            coverage.setdefault(c, []).append([float(v) for v in h])
+    meta = json.loads(meta_path.read_text())
+    meta.update({"summary": summary, "occupancy_entropy_bits": coverage})
+    atomic_write(meta_path, json.dumps(meta, indent=2).encode())
+    from hkrl_edu import plotting
+
+    plotting.plot_hexapod(data, out / "hexapod.png")
+    return summary
+
+
+def _machines_used(prev: dict) -> list:
+    """The machines (CPU, numpy SIMD) of a run's sessions so far, this one last; warns when this
+    session's differs from the last one's (the run goes on validly, but not bitwise as it would
+    have on the first machine)."""
+    machines = list(prev.get("machines") or [])
+    if not machines and "versions" in prev:  # metadata written before machines were recorded
+        v = prev["versions"]
+        machines = [{"cpu": v.get("cpu", "unrecorded"), "numpy_simd": v.get("numpy_simd"),
+                     "platform": v.get("platform")}]
+    here = dict(_machine(), platform=platform.platform())
+    key = ("cpu", "numpy_simd")  # not the platform string: a kernel update changes no result
+    last = machines[-1] if machines else None
+    changed = last is None or any(last.get(k) != here[k] for k in key)
+    if changed and last is not None and last.get("cpu") != "unrecorded":
+        import warnings
+
+        warnings.warn(f"resuming on another machine ({here['cpu']}, numpy SIMD "
+                      f"{here['numpy_simd']}) than the last session's ({machines[-1]['cpu']}, "
+                      f"{machines[-1]['numpy_simd']}): the run continues from its checkpoints, "
+                      "but its numbers will not be bitwise those of a run on one machine",
+                      RuntimeWarning, stacklevel=3)
+    if changed:
+        machines.append(here)
+    return machines
+
+
+def summarise_hexapod(data: dict) -> dict:
+    """Mean speed over runs in the first, middle and last 200-trial windows, with each run's mean.
+
+    ``ci95`` is the half-width of the Student-t 95 % interval of the mean over runs
+    (:func:`t_interval`).
+    """
+    out = {}
+    T = data[next(iter(data))].shape[1]
+    w = min(200, T)
+    mid = max(w, T // 2)
+    windows = [(1, w), (mid - w + 1, mid), (T - w + 1, T)]
+    for c, arr in data.items():
+        res = {"windows": {}}
+        for lo, hi in windows:
+            per_run = np.nanmean(arr[:, lo - 1:hi], axis=1)
+            res["windows"][f"{lo}-{hi}"] = {"mean": float(per_run.mean()),
+                                            "ci95": t_interval(per_run),
+                                            "per_run": [float(v) for v in per_run]}
+        out[c] = res
+    if {"rl", "hk"} <= set(out) and min(len(data["rl"]), len(data["hk"])) >= 2:
+        # the pre-registered test (docs/results.md, "Analysis plan"), on the hk entry
+        out["hk"]["test"] = {
+            w: fig4_test({c: out[c]["windows"][w]["per_run"] for c in ("rl", "hk")})
+            for w in out["hk"]["windows"]}
+    return out
+
+

@@ -1,0 +1,439 @@
+"""The machinery every experiment shares: jobs, results files, checkpoints, resume, executors.
+
+A run is split into *jobs* (a batch of experiments or runs of one controller). Jobs are
+independent and run on any :class:`concurrent.futures.Executor` (local processes by default; a
+Dask ``distributed.Client.get_executor()`` works unchanged). Each row of a job (one experiment or
+run) has its own random streams and its own state, so neither the number of workers nor the
+batch size changes a number (shared/DESIGN.md, "Randomness and batches").
+
+Files in the results folder ``OUT``:
+
+* ``parts/<controller>_<first>-<last>.csv`` -- one row per finished trial, appended and flushed as
+  the trial ends;
+* ``parts/<controller>_<first>-<last>.ckpt`` -- every row's full state (learner, environment,
+  random generators, the CSV lines of its finished trials), written atomically;
+* ``<task>.csv``, ``<task>.json`` (configuration, seed, package versions, machines, wall time) and
+  ``<task>.png`` when all jobs end.
+
+``--resume`` restores each row from the most advanced checkpoint that holds it, whatever batching
+wrote it, and continues; the result is bitwise the same as an uninterrupted run on one machine.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import dataclasses
+import json
+import os
+import pickle
+import platform
+import shutil
+import sys
+import threading
+from pathlib import Path
+
+import numpy as np
+
+from hkrl_edu.agents import CONTROLLERS
+
+
+def _check_controllers(controllers) -> tuple:
+    controllers = tuple(controllers)
+    for c in controllers:
+        if c not in CONTROLLERS:
+            raise ValueError(f"controllers must be drawn from {CONTROLLERS}, got {c!r}")
+    if not controllers:
+        raise ValueError("controllers must name at least one of 'rl', 'hk'")
+    return controllers
+
+
+
+def config_from_overrides(cls, base: dict, overrides: list[str]):
+    """Build a config dataclass from keyword values and ``FIELD=VALUE`` strings (CLI ``--set``)."""
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    kw = dict(base)
+    for item in overrides:
+        if "=" not in item:
+            raise ValueError(f"--set expects FIELD=VALUE, got {item!r}")
+        key, text = item.split("=", 1)
+        if key not in fields:
+            raise ValueError(f"--set: unknown field {key!r}; fields are {sorted(fields)}")
+        default = fields[key].default
+        kind = type(default).__name__ if default is not None else "float or None"
+        try:
+            if text.lower() == "none":
+                kw[key] = None
+            elif isinstance(default, bool):
+                if text.lower() not in ("1", "true", "yes", "0", "false", "no"):
+                    raise ValueError(text)
+                kw[key] = text.lower() in ("1", "true", "yes")
+            elif isinstance(default, int):
+                kw[key] = int(text)
+            elif isinstance(default, float) or default is None:
+                kw[key] = float(text)
+            elif isinstance(default, tuple):
+                kw[key] = tuple(t for t in text.split(",") if t)
+            else:
+                kw[key] = text
+        except ValueError:
+            raise ValueError(f"--set {key}: expected a value of type {kind} "
+                             f"(default {default!r}), got {text!r}") from None
+    return cls(**kw)
+
+
+# ==============================================================================================
+# results files shared by both tasks
+# ==============================================================================================
+class CsvPart:
+    """A job's CSV part: rows appended and flushed one per finished trial."""
+
+    def __init__(self, path: Path, header: str, offset: int | None):
+        self.path = Path(path)
+        if offset is None or not self.path.exists():
+            self.fh = open(self.path, "w", newline="")
+            self.fh.write(header + "\n")
+        else:
+            self.fh = open(self.path, "r+", newline="")
+            self.fh.truncate(offset)
+            self.fh.seek(offset)
+        self.fh.flush()
+
+    def write(self, line: str) -> None:
+        self.fh.write(line + "\n")
+
+    def flush(self) -> int:
+        self.fh.flush()
+        os.fsync(self.fh.fileno())
+        return self.fh.tell()
+
+    def close(self) -> None:
+        self.fh.close()
+
+
+def atomic_write(path: Path, data: bytes) -> None:
+    """Write ``data`` to ``path`` atomically (temporary file, fsync, rename)."""
+    path = Path(path)
+    tmp = path.with_name(path.name + ".tmp")
+    with open(tmp, "wb") as fh:
+        fh.write(data)
+        fh.flush()
+        os.fsync(fh.fileno())
+    os.replace(tmp, path)
+
+
+def _rng_state(rng):
+    return rng.bit_generator.state
+
+
+def _set_rng_state(rng, state):
+    rng.bit_generator.state = state
+
+
+def prepare_out(out: Path, resume: bool, force: bool, task: str) -> Path:
+    """Check the results folder: never overwrite existing results without --resume or --force."""
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"--out must be a folder, but {out} is a file")
+    existing = out.exists() and any(out.iterdir())
+    if existing and not (resume or force):
+        raise ValueError(f"--out {out} already holds results; pass --resume to continue them or "
+                         "--force to overwrite them")
+    if force and out.exists():
+        for p in (out / "parts", out / f"{task}.csv", out / f"{task}.json", out / f"{task}.png"):
+            if p.is_dir():
+                shutil.rmtree(p)
+            elif p.exists():
+                p.unlink()
+    (out / "parts").mkdir(parents=True, exist_ok=True)
+    return out
+
+
+#: Config fields that change the speed of a run, never its numbers: a run may resume with others.
+_SPEED_ONLY = ("batch_size",)
+
+
+def _check_resume_config(out: Path, task: str, cfg) -> None:
+    """Refuse to resume with another configuration.
+
+    A field added to the config class since the run started is accepted when it has its default
+    value (the default keeps the old behaviour), so runs resume across package versions.
+    """
+    path = out / f"{task}.config.json"
+    mine = _jsonable(dataclasses.asdict(cfg))
+    if not path.exists():
+        atomic_write(path, json.dumps(mine, sort_keys=True).encode())
+        return
+    theirs = json.loads(path.read_text())
+    defaults = {f.name: _jsonable(f.default) for f in dataclasses.fields(cfg)}
+    differ = sorted(k for k in set(mine) | set(theirs) if k not in _SPEED_ONLY
+                    and (theirs[k] if k in theirs else defaults.get(k)) != mine.get(k, object()))
+    if differ:
+        raise ValueError(f"--resume: the configuration differs from the one in {path} "
+                         f"(fields {differ}); use the same options, or --force to start again")
+
+
+def _jsonable(obj):
+    if isinstance(obj, dict):
+        return {k: _jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_jsonable(v) for v in obj]
+    if isinstance(obj, (np.floating, np.integer)):
+        return obj.item()
+    return obj
+
+
+def _versions() -> dict:
+    import matplotlib
+    import scipy
+
+    import hkrl_edu
+
+    v = {"python": sys.version.split()[0], "numpy": np.__version__, "scipy": scipy.__version__,
+         "matplotlib": matplotlib.__version__, "hkrl_edu": hkrl_edu.__version__,
+         "platform": platform.platform(), "cpus": os.cpu_count()}
+    try:  # the version without importing pybullet (whose import prints a banner)
+        from importlib.metadata import version
+
+        v["pybullet"] = version("pybullet")
+    except Exception:  # pragma: no cover
+        pass
+    v.update(_machine())
+    return v
+
+
+def _machine() -> dict:
+    """The CPU and the SIMD extensions numpy dispatches to on it.
+
+    Results are bitwise reproducible on one machine; on another CPU numpy's SIMD kernels (tanh,
+    exp, ...) can differ in the last bit, and a long hexapod run amplifies that into other (equally
+    valid) trajectories within a few trials (docs/results.md, Fig. 4). So the metadata records it.
+    """
+    cpu = platform.processor() or platform.machine()
+    try:
+        with open("/proc/cpuinfo") as fh:
+            for line in fh:
+                if line.startswith("model name"):
+                    cpu = line.split(":", 1)[1].strip()
+                    break
+    except OSError:  # pragma: no cover - not Linux
+        pass
+    try:
+        from numpy._core._multiarray_umath import __cpu_dispatch__, __cpu_features__
+
+        simd = [f for f in __cpu_dispatch__ if __cpu_features__.get(f)]
+    except ImportError:  # pragma: no cover - another numpy layout
+        simd = []
+    return {"cpu": cpu, "numpy_simd": simd}
+
+
+def _count_rows(path: Path) -> int:
+    try:
+        with open(path, "rb") as fh:
+            return max(0, fh.read().count(b"\n") - 1)
+    except FileNotFoundError:
+        return 0
+
+
+#: Set when :func:`run_jobs` is interrupted; jobs running in threads of this process (``workers=1``)
+#: see it at their next check (:func:`_check_stop`, once per trial or control step) and stop there.
+_STOP = threading.Event()
+
+
+def _check_stop() -> None:
+    if _STOP.is_set():
+        raise KeyboardInterrupt("the run was interrupted")
+
+
+def _stop_workers(executor) -> None:
+    """End a process pool's workers now (their jobs' work is in the checkpoints, which are written
+    atomically; rows written after a checkpoint are dropped on ``--resume``)."""
+    procs = list((getattr(executor, "_processes", None) or {}).values())  # private: no public API
+    for proc in procs:
+        proc.terminate()
+    for proc in procs:
+        proc.join(10)
+
+
+def run_jobs(func, jobs: list, out: Path, total_rows: int, *, executor=None, workers: int = 1,
+             progress: bool = True, desc: str = "trials", on_poll=None):
+    """Run ``func(*job)`` for every job on ``executor`` with a progress bar over finished trials.
+
+    ``executor`` may be any :class:`concurrent.futures.Executor`; if None, a process pool of
+    ``workers`` processes (a thread for ``workers == 1``) is made and shut down here.
+    ``on_poll()`` is called about twice a second while the jobs run.
+
+    Interrupted (Ctrl-C, or any error), it cancels the jobs not started and stops the running ones
+    of its own executor promptly: a thread job at its next check, a process pool's workers at once.
+    Nothing checkpointed is lost; ``--resume`` continues from the last checkpoints.
+    """
+    own = executor is None
+    if own:
+        executor = (cf.ThreadPoolExecutor(1) if workers == 1
+                    else cf.ProcessPoolExecutor(workers))
+    parts = [Path(out) / "parts" / f"{_job_name(job)}.csv" for job in jobs]
+    bar = None
+    if progress:
+        from tqdm.auto import tqdm
+
+        # on --resume the rows already written are the bar's start, so rate and ETA count only
+        # this session's trials
+        bar = tqdm(total=total_rows, initial=sum(_count_rows(p) for p in parts), desc=desc,
+                   unit="trial", dynamic_ncols=True)
+    _STOP.clear()
+    futures = []
+    try:
+        futures = [executor.submit(func, *job) for job in jobs]
+        pending = set(futures)
+        while pending:
+            done, pending = cf.wait(pending, timeout=0.5)
+            for f in done:
+                f.result()  # re-raise a job's error here
+            if bar is not None:
+                n = sum(_count_rows(p) for p in parts)
+                bar.update(n - bar.n)
+            if on_poll is not None:
+                on_poll()
+        return [f.result() for f in futures]
+    except BaseException:
+        _STOP.set()
+        if own and isinstance(executor, cf.ProcessPoolExecutor):
+            # the broken pool fails every job it has not finished, and starts none; cancelling them
+            # here first would trip a bug of Python 3.11's pool (InvalidStateError in its thread)
+            _stop_workers(executor)
+        else:
+            for f in futures:
+                f.cancel()
+        raise
+    finally:
+        if bar is not None:
+            bar.update(sum(_count_rows(p) for p in parts) - bar.n)
+            bar.close()
+        if own:
+            executor.shutdown(wait=True, cancel_futures=True)
+
+
+def _job_name(job) -> str:
+    """``<controller>_<first>-<last>``: the job (cfg, controller, start, size, ...)'s rows."""
+    return f"{job[1]}_{job[2]}-{job[2] + job[3] - 1}"
+
+
+def merge_parts(out: Path, task: str, header: str, jobs: list) -> Path:
+    """Concatenate the parts into ``<task>.csv``, sorted by controller (rl first), index, trial."""
+    rows = []
+    for job in jobs:
+        with open(Path(out) / "parts" / f"{_job_name(job)}.csv") as fh:
+            next(fh)
+            rows.extend(line.rstrip("\n") for line in fh if line.strip())
+    order = {c: i for i, c in enumerate(CONTROLLERS)}
+
+    def key(line):
+        c, e, t, _ = line.split(",")
+        return order[c], int(e), int(t)
+
+    rows.sort(key=key)
+    path = Path(out) / f"{task}.csv"
+    atomic_write(path, ("\n".join([header] + rows) + "\n").encode())
+    return path
+
+
+def load_csv(path) -> dict:
+    """Read a results CSV into {controller: array (n_index, n_trials)} of the value column."""
+    data: dict = {}
+    with open(path) as fh:
+        next(fh)
+        for line in fh:
+            if not line.strip():
+                continue
+            c, e, t, v = line.strip().split(",")
+            data.setdefault(c, {}).setdefault(int(e), {})[int(t)] = float(v)
+    out = {}
+    for c, exps in data.items():
+        n_t = max(max(ts) for ts in exps.values())
+        arr = np.full((len(exps), n_t), np.nan)
+        for i, e in enumerate(sorted(exps)):
+            for t, v in exps[e].items():
+                arr[i, t - 1] = v
+        out[c] = arr
+    return out
+
+
+# ==============================================================================================
+# row checkpoints: a job's state kept per experiment/run, so that --resume works with any batching
+# ==============================================================================================
+def slice_row(tree, i: int):
+    """Row ``i`` of a state tree (dicts and lists of arrays, every array and list batch-first)."""
+    if isinstance(tree, dict):
+        return {k: slice_row(v, i) for k, v in tree.items()}
+    if isinstance(tree, list):
+        return tree[i:i + 1]  # a list of per-row objects stays a list (of one)
+    return np.array(tree[i], copy=True)
+
+
+def stack_rows(rows: list):
+    """The inverse of :func:`slice_row`: a batch state tree from a list of row trees."""
+    first = rows[0]
+    if isinstance(first, dict):
+        return {k: stack_rows([r[k] for r in rows]) for k in first}
+    if isinstance(first, list):
+        return [obj for r in rows for obj in r]  # per-row objects (generator states)
+    return np.stack([np.asarray(r) for r in rows])
+
+
+def write_row_checkpoint(path: Path, rows: dict) -> None:
+    """Write ``{index: row state}`` atomically (one file per job)."""
+    atomic_write(path, pickle.dumps({"rows": rows}, protocol=pickle.HIGHEST_PROTOCOL))
+
+
+def read_row_checkpoints(parts: Path, controller: str) -> dict:
+    """Every row state of ``controller`` found in ``parts/<controller>_*.ckpt``, by index.
+
+    A row saved by several files (the run was resumed with another batch_size) is taken from the
+    most advanced one (largest ``progress``), which continues the others.
+    """
+    best = {}
+    for f in sorted(Path(parts).glob(f"{controller}_*.ckpt")):
+        ck = pickle.loads(f.read_bytes())
+        for idx, row in ck.get("rows", {}).items():
+            if idx not in best or row["progress"] > best[idx]["progress"]:
+                best[idx] = row
+    return best
+
+
+def checkpoint_rows(path) -> dict:
+    """The rows of a job checkpoint ``parts/<job>.ckpt``, by experiment/run index.
+
+    Each row holds ``trial`` (finished trials), ``values`` (the metric of each finished trial, in
+    order, as the CSV has it), ``learner`` (that row's learner state) and, for the hexapod,
+    ``counts`` (occupancy). Reads both this format and the one-run-per-file checkpoints of runs
+    made before batch-invariant jobs (their CSV part is read up to the checkpoint's offset).
+    """
+    path = Path(path)
+    ck = pickle.loads(path.read_bytes())
+    if "rows" in ck:
+        return {idx: dict(row, values=[float(ln.split(",")[3]) for ln in row["lines"]])
+                for idx, row in ck["rows"].items()}
+    with open(path.with_suffix(".csv"), "rb") as fh:  # the earlier format: one run per file
+        text = fh.read(ck["csv_offset"]).decode()
+    values = [float(line.split(",")[3]) for line in text.strip().splitlines()[1:]]
+    index = int(path.stem.rsplit("_", 1)[1])
+    return {index: {"trial": ck.get("trial", len(values)), "values": values,
+                    "learner": ck.get("learner"), "counts": ck.get("counts")}}
+
+
+def batch_ranges(n: int, batch_size: int) -> list:
+    """(start, size) of the batches of ``n`` rows, ``batch_size`` at a time."""
+    return [(start, min(batch_size, n - start)) for start in range(0, n, batch_size)]
+
+
+def _job_part(out, controller: str, start: int, size: int) -> tuple:
+    name = f"{controller}_{start}-{start + size - 1}"
+    return Path(out) / "parts" / f"{name}.csv", Path(out) / "parts" / f"{name}.ckpt"
+
+
+def _restart_part(part_path: Path, header: str, lines: list) -> CsvPart:
+    """A job's CSV part holding exactly ``lines`` (the restored rows' finished trials)."""
+    atomic_write(part_path, ("\n".join([header] + lines) + "\n").encode() if lines
+                 else (header + "\n").encode())
+    return CsvPart(part_path, header, part_path.stat().st_size)
+
+
