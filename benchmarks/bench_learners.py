@@ -29,7 +29,7 @@ GROUPS = {
     "actor-critic rules (Eq. 1, 3, 11, 12, sigma)": ("actor_critic.py",),
     "homeokinetic probe (Eq. 5-10, dC, dC0, dD)": ("homeokinesis.py",),
     "coloured noise": ("noise.py",),
-    "agents / loop": ("agents.py", "experiments.py"),
+    "agents / loop": ("agents.py", "_streams.py", "fig2.py"),
 }
 
 
@@ -72,41 +72,54 @@ def profile_pendulum(controller: str, B: int, steps: int):
     return wall / steps * 1e6, {g: 100 * t / total for g, t in split.items()}
 
 
-def hexapod_overhead(controller: str, steps: int, repeats: int = 3):
-    """env.step + learner.step, then env.step alone replaying the same actions (so the physics
-    does exactly the same work: its cost depends on the motion), interleaved, best of ``repeats``."""
-    cfg = HexapodConfig()
+def hexapod_overhead(controller: str, steps: int, repeats: int = 3, runs: int = 1,
+                     physics_hz: int | None = None):
+    """``runs`` envs stepped with one batched learner of ``runs`` rows, then the same envs alone
+    replaying the same actions (so the physics does exactly the same work: its cost depends on the
+    motion), interleaved, best of ``repeats``. Times are per run and control step."""
+    kw = {} if physics_hz is None else {"physics_hz": physics_hz}
+    cfg = HexapodConfig(**kw)
     env_only, env_learner = [], []
     for _ in range(repeats):
-        env = cfg.env()
-        learner = cfg.learner(controller)
-        obs, _ = env.reset(seed=1)
+        envs = [cfg.env() for _ in range(runs)]
+        learner = cfg.learner(controller, runs)
+        obs = np.stack([env.reset(seed=1 + i)[0].astype(float) for i, env in enumerate(envs)])
         learner.start_trial()
-        u = learner.step(obs[None].astype(float), np.zeros(1), learn=False)
+        u = learner.step(obs, np.zeros(runs), learn=False)
+        r = np.zeros(runs)
         actions = []
         t = time.perf_counter()
         for _ in range(steps):
-            actions.append(u[0])
-            o, r, _, _, _ = env.step(u[0])
-            u = learner.step(o[None].astype(float), np.array([r]))
+            actions.append(u.copy())
+            for i, env in enumerate(envs):
+                o, r[i], _, _, _ = env.step(u[i])
+                obs[i] = o
+            u = learner.step(obs, r)
         env_learner.append(time.perf_counter() - t)
-        env.close()
+        for env in envs:
+            env.close()
 
-        env = cfg.env()
-        env.reset(seed=1)
+        envs = [cfg.env() for _ in range(runs)]
+        for i, env in enumerate(envs):
+            env.reset(seed=1 + i)
         t = time.perf_counter()
         for a in actions:
-            env.step(a)
+            for i, env in enumerate(envs):
+                env.step(a[i])
         env_only.append(time.perf_counter() - t)
-        env.close()
+        for env in envs:
+            env.close()
     a, b = min(env_only), min(env_learner)
-    return a / steps * 1e6, b / steps * 1e6, 100 * (b - a) / a
+    n = steps * runs
+    return a / n * 1e6, b / n * 1e6, 100 * (b - a) / a
 
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=3000, help="pendulum control steps per profile")
     ap.add_argument("--hex-steps", type=int, default=1000, help="hexapod control steps per repeat")
+    ap.add_argument("--runs", type=int, nargs="+", default=[1, 5, 10],
+                    help="hexapod runs per batched learner")
     ap.add_argument("--out", type=Path, default=Path("docs/benchmarks_learners.md"))
     args = ap.parse_args(argv)
     import os
@@ -114,7 +127,7 @@ def main(argv=None):
     load0 = os.getloadavg()[0]
     lines = [f"## Learners: per-step cost ({datetime.date.today()}, {platform.processor() or platform.machine()}, "
              f"{os.cpu_count()} CPUs, `python benchmarks/bench_learners.py --steps {args.steps} "
-             f"--hex-steps {args.hex_steps}`)", "", "LOAD_LINE", ""]
+             f"--hex-steps {args.hex_steps} --runs {' '.join(map(str, args.runs))}`)", "", "LOAD_LINE", ""]
     lines += ["### Pendulum, B = 50 experiments per batch (one process)", "",
               "| controller | us per control step (whole batch) | " + " | ".join(GROUPS) + " | numpy / other |",
               "|---|---|" + "---|" * (len(GROUPS) + 1)]
@@ -126,12 +139,15 @@ def main(argv=None):
     lines += ["", "Shares are of the profiled time (cProfile tottime, which inflates Python-level "
               "overhead); the wall column is measured without the profiler.", ""]
     lines += ["### Hexapod: env alone (replaying the learner's actions) vs env + learner, side by side (best of 3)", "",
-              "| controller | env.step (us) | env.step + learner.step (us) | learner overhead |",
-              "|---|---|---|---|"]
+              "Per run and control step; R runs share one batched learner (one PyBullet client "
+              f"per run), at the default physics rate ({HexapodConfig().physics_hz} Hz).", "",
+              "| controller | runs per batch R | env.step (us) | env.step + learner.step (us) | learner overhead |",
+              "|---|---|---|---|---|"]
     for c in ("rl", "hk"):
-        a, b, pct = hexapod_overhead(c, args.hex_steps)
-        lines.append(f"| {c} | {a:.0f} | {b:.0f} | {pct:+.1f} % |")
-        print(lines[-1], flush=True)
+        for R in args.runs:
+            a, b, pct = hexapod_overhead(c, args.hex_steps, runs=R)
+            lines.append(f"| {c} | {R} | {a:.0f} | {b:.0f} | {pct:+.1f} % |")
+            print(lines[-1], flush=True)
     lines[2] = (f"Load average at start {load0:.2f}, at end {os.getloadavg()[0]:.2f} (a load above "
                 "the 2 CPUs means the timings include waiting for a core; the side-by-side ratios "
                 "are more robust than the absolute times).")
