@@ -62,11 +62,17 @@ def curves(x, ys: Mapping[str, np.ndarray], *, xlabel: str = "", ylabel: str = "
 
 
 def traces(t, series: Mapping[str, np.ndarray], *, xlabel: str = "time (s)", title: str = "",
-           height: float = 1.7, labels: Mapping[str, list] | None = None):
+           height: float = 1.7, labels: Mapping[str, list] | None = None,
+           refs: Mapping[str, Mapping[str, float]] | None = None,
+           yscale: Mapping[str, str] | None = None):
     """One panel per entry of ``series`` (name -> array (T,) or (T, k)), sharing the time axis.
 
-    ``labels`` optionally names the k columns of a 2-D entry.  Returns the figure.
+    ``labels`` optionally names the k columns of a 2-D entry.  ``refs`` maps a panel name to
+    reference levels {label: y}, drawn as dashed horizontal lines with a legend entry; ``yscale``
+    maps a panel name to a matplotlib scale (``"symlog"`` uses a linear range of +-10 around 0).
+    Legends sit outside the panels, on the right, so they hide no data.  Returns the figure.
     """
+    refs, yscale = refs or {}, yscale or {}
     fig, axes = plt.subplots(len(series), 1, figsize=(8, height * len(series)), sharex=True,
                              squeeze=False)
     for ax, (name, y) in zip(axes[:, 0], series.items()):
@@ -75,10 +81,17 @@ def traces(t, series: Mapping[str, np.ndarray], *, xlabel: str = "time (s)", tit
         names = (labels or {}).get(name)
         for k in range(cols.shape[1]):
             ax.plot(t, cols[:, k], lw=1.0, label=None if names is None else names[k])
+        for (ref, level), style in zip(refs.get(name, {}).items(), ("k--", "k:", "k-.")):
+            ax.axhline(level, color=style[0], ls=style[1:], lw=0.9, label=ref)
+        scale = yscale.get(name)
+        if scale == "symlog":
+            ax.set_yscale("symlog", linthresh=10.0)
+        elif scale:
+            ax.set_yscale(scale)
         ax.set_ylabel(name)
         ax.grid(alpha=0.3)
-        if names is not None:
-            ax.legend(fontsize=7, ncol=min(6, len(names)), loc="upper right")
+        if names is not None or refs.get(name):
+            ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
     axes[-1, 0].set_xlabel(xlabel)
     if title:
         axes[0, 0].set_title(title)
