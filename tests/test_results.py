@@ -36,7 +36,7 @@ def test_fig2_summary_recomputes_from_csv_and_matches_docs():
         assert f"[{t['min']}-{t['max']}], {t['reached']}/50" in doc, c
 
 
-HEX = ROOT / "results" / "hexapod"
+HEX = ROOT / "results" / "variants" / "hexapod" / "3runs_200hz"
 
 
 @pytest.mark.skipif(not (HEX / "hexapod.csv").exists(), reason="no committed Fig. 4 run")
