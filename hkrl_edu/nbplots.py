@@ -40,10 +40,13 @@ def _axes(ax, figsize=(5.5, 3.5)):
 
 
 def curves(x, ys: Mapping[str, np.ndarray], *, xlabel: str = "", ylabel: str = "",
-           title: str = "", ax=None, styles: Mapping[str, str] | None = None, logy: bool = False):
+           title: str = "", ax=None, styles: Mapping[str, str] | None = None, logy: bool = False,
+           legend: str = "outside"):
     """Plot several curves y(x) with a legend; ``ys`` maps a label to an array of x's shape.
 
-    ``styles`` maps a label to a matplotlib format string (``"k--"``).  Returns the axes.
+    ``styles`` maps a label to a matplotlib format string (``"k--"``).  ``legend="outside"`` (the
+    default) puts the legend to the right of the axes, where it hides no data; any other value is a
+    matplotlib ``loc`` inside them.  Returns the axes.
     """
     ax = _axes(ax)
     styles = styles or {}
@@ -57,8 +60,16 @@ def curves(x, ys: Mapping[str, np.ndarray], *, xlabel: str = "", ylabel: str = "
         ax.set_title(title)
     ax.grid(alpha=0.3)
     if ys:
-        ax.legend(fontsize=8)
+        _legend(ax, legend)
     return ax
+
+
+def _legend(ax, where: str = "outside", **kw):
+    """A legend to the right of the axes (``"outside"``), or inside at matplotlib's ``loc``."""
+    if where == "outside":
+        return ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.02, 1.0),
+                         borderaxespad=0.0, **kw)
+    return ax.legend(fontsize=8, loc=where, **kw)
 
 
 def traces(t, series: Mapping[str, np.ndarray], *, xlabel: str = "time (s)", title: str = "",
@@ -101,11 +112,12 @@ def traces(t, series: Mapping[str, np.ndarray], *, xlabel: str = "time (s)", tit
 
 def field(f: Callable[[np.ndarray, np.ndarray], np.ndarray], xlim, ylim, *, n: int = 121,
           xlabel: str = "", ylabel: str = "", title: str = "", ax=None, cmap: str = "RdBu_r",
-          points=None):
+          points=None, clabel: str = "", points_label: str = "NGnet centres"):
     """Heat map of ``f(X, Y)`` on an ``n x n`` grid over ``xlim x ylim``; returns the axes.
 
-    ``f`` receives two arrays of shape (n, n) and returns one of that shape.  ``points`` (an (N, 2)
-    array) are drawn on top, e.g. the NGnet centres.
+    ``f`` receives two arrays of shape (n, n) and returns one of that shape; ``clabel`` labels the
+    colour bar (what f is, with its unit).  ``points`` (an (N, 2) array) are drawn on top, e.g. the
+    NGnet centres, and named ``points_label`` in a legend outside the axes.
     """
     ax = _axes(ax, (5.5, 4.2))
     X, Y = np.meshgrid(np.linspace(*xlim, n), np.linspace(*ylim, n))
@@ -113,10 +125,12 @@ def field(f: Callable[[np.ndarray, np.ndarray], np.ndarray], xlim, ylim, *, n: i
     lim = np.nanmax(np.abs(Z)) or 1.0
     im = ax.pcolormesh(X, Y, Z, cmap=cmap, shading="auto",
                        vmin=-lim if cmap == "RdBu_r" else None, vmax=lim if cmap == "RdBu_r" else None)
-    plt.colorbar(im, ax=ax)
+    plt.colorbar(im, ax=ax, label=clabel)
     if points is not None:
         pts = np.asarray(points)
-        ax.plot(pts[:, 0], pts[:, 1], "k.", ms=2)
+        ax.plot(pts[:, 0], pts[:, 1], "k.", ms=2, label=points_label)
+        ax.legend(fontsize=8, loc="lower left", bbox_to_anchor=(0.0, 1.08), borderaxespad=0.0,
+                  markerscale=3)
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     if title:
@@ -176,31 +190,56 @@ def finite_difference(f: Callable[[np.ndarray], np.ndarray], x, h: float = 1e-6)
     return out
 
 
-def occupancy_map(counts, n_grid: int = 15, *, axis_names=None, title: str = ""):
+def occupancy_map(counts, n_grid: int = 15, *, grid=None, axis_names=None, title: str = "",
+                  xlabel: str = "angle (rad)", ylabel: str = "angular velocity (rad/s)"):
     """Heat maps of visited NGnet cells, one per joint axis: ``counts`` (axes, n_grid * n_grid).
 
     Cell ``i * n_grid + j`` is angle bin i, velocity bin j (the experiments' occupancy counts).
-    Returns the figure.
+    With ``grid`` (the :class:`~hkrl_edu.ngnet.Grid` of the counts, e.g. ``Grid.hexapod(limits)``)
+    the axes are in the grid's units, rad and rad/s; without it in bin numbers.  One colour bar, on
+    a logarithmic scale shared by all panels, gives the visits per cell; cells never visited are
+    grey.  Returns the figure.
     """
+    import matplotlib.colors as mcolors
+
     c = np.asarray(counts, dtype=float)
     k = c.shape[0]
     cols = min(6, k)
     rows = int(np.ceil(k / cols))
-    fig, axes = plt.subplots(rows, cols, figsize=(1.7 * cols, 1.7 * rows), squeeze=False)
+    fig, axes = plt.subplots(rows, cols, figsize=(2.0 * cols + 1.2, 2.0 * rows + 0.6),
+                             squeeze=False, sharex=grid is None, sharey=grid is None)
+    norm = mcolors.LogNorm(vmin=1.0, vmax=max(1.0, float(c.max())))
+    cmap = plt.get_cmap("viridis").copy()
+    cmap.set_bad("0.85")
+    im = None
     for a in range(rows * cols):
         ax = axes[a // cols, a % cols]
-        ax.set_xticks([])
-        ax.set_yticks([])
         if a >= k:
             ax.axis("off")
             continue
-        img = c[a].reshape(n_grid, n_grid).T  # x: angle, y: velocity
-        ax.imshow(np.log1p(img), origin="lower", cmap="viridis")
+        img = np.ma.masked_less(c[a].reshape(n_grid, n_grid).T, 1.0)  # x: angle, y: velocity
+        if grid is not None:
+            # centres (*axes, n_grid) per dimension: this panel's row, or the only one
+            ang, vel = (np.asarray(cd, dtype=float).reshape(-1, n_grid) for cd in grid.centres[:2])
+            ang, vel = ang[a if len(ang) > 1 else 0], vel[a if len(vel) > 1 else 0]
+            da, dv = ang[1] - ang[0], vel[1] - vel[0]
+            extent = (ang[0] - da / 2, ang[-1] + da / 2, vel[0] - dv / 2, vel[-1] + dv / 2)
+        else:
+            extent = (-0.5, n_grid - 0.5, -0.5, n_grid - 0.5)
+        im = ax.imshow(img, origin="lower", cmap=cmap, norm=norm, extent=extent, aspect="auto",
+                       interpolation="nearest")
+        ax.tick_params(labelsize=6)
         if axis_names is not None:
             ax.set_title(axis_names[a], fontsize=8)
+        if a // cols == rows - 1 or a + cols >= k:
+            ax.set_xlabel(xlabel if grid is not None else "angle bin", fontsize=7)
+        if a % cols == 0:
+            ax.set_ylabel(ylabel if grid is not None else "velocity bin", fontsize=7)
     if title:
         fig.suptitle(title, fontsize=10)
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0, 0.9, 1))
+    cax = fig.add_axes((0.92, 0.15, 0.015, 0.7))
+    fig.colorbar(im, cax=cax, label="visits per cell (log scale; grey: none)")
     return fig
 
 
