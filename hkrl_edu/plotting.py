@@ -114,34 +114,84 @@ def plot_hexapod(data: dict, path=None, every: int | None = None, window: int = 
 
 
 def sensorimotor_loop(ax=None):
-    """Fig. 1: the sensorimotor loop of the combined controller, drawn with boxes and arrows."""
+    """Fig. 1: the sensorimotor loop of the combined controller, drawn with boxes and arrows.
+
+    The world sends the state x_t to the critic, the actor and the homeokinetic controller (HK) and
+    the reward r_t to the critic; the critic's TD error delta_t teaches the actor; HK's probe
+    n_t = K(x_t) modulates the actor's command u_t, which drives the world and feeds the model; the
+    model's prediction error xi (Eq. 7-10) teaches HK.  Every label sits beside its arrow.
+    Returns the axes.
+    """
+    from matplotlib.patches import FancyBboxPatch
+
     if ax is None:
-        _, ax = plt.subplots(figsize=(8, 4))
-    ax.set_xlim(0, 10)
-    ax.set_ylim(0, 6)
+        _, ax = plt.subplots(figsize=(9, 5.6))
+    ax.set_xlim(0, 12.8)
+    ax.set_ylim(0, 8.4)
     ax.axis("off")
+    # name: (centre x, centre y, width, height, text)
     boxes = {
-        "World": (0.5, 2.5), "RL: u = s(A(x) + sigma n)": (3.8, 4.3),
-        "HK: K(x) = g(Cx + C0)": (3.8, 2.5), "Model: x_hat = D u + D0": (3.8, 0.7),
-        "TD error delta, critic V(x)": (7.3, 4.3),
+        "world": (1.3, 4.0, 1.8, 1.3, "world\n(pendulum or\nhexapod)"),
+        "critic": (5.8, 7.0, 3.6, 0.8, "critic $V(x_t)$, TD error $\\delta_t$\n(Eq. 4, 11, 12)"),
+        "actor": (5.8, 5.3, 3.6, 0.8, "RL actor $u_t = s(A(x_t) + \\sigma n_t)$\n(Eq. 1, 2, 3, 5)"),
+        "hk": (5.8, 3.4, 3.6, 0.8, "HK $n_t = K(x_t) = g(Cx_t + C_0)$\n(Eq. 6)"),
+        "error": (5.8, 1.4, 3.6, 0.8,
+                  "$\\xi_{t+1} = \\hat x_{t+1} - x_{t+1}\\ \\to\\ \\eta_t\\ \\to\\ \\nu$\n(Eq. 8-10, J, nu, E)"),
+        "model": (10.3, 1.4, 2.8, 0.8, "model $\\hat x_{t+1} = D u_t + D_0$\n(Eq. 7, dD)"),
     }
-    for text, (x, y) in boxes.items():
-        ax.text(x, y, text, ha="left", va="center", fontsize=9,
-                bbox=dict(boxstyle="round", fc="#eef", ec="k"))
+    for cx, cy, w, h, text in boxes.values():
+        ax.add_patch(FancyBboxPatch((cx - w / 2, cy - h / 2), w, h, boxstyle="round,pad=0.05",
+                                    fc="#eef", ec="k", lw=1.0))
+        ax.text(cx, cy, text, ha="center", va="center", fontsize=8.5)
 
-    def arrow(a, b, label=""):
-        ax.annotate("", xy=b, xytext=a, arrowprops=dict(arrowstyle="->", lw=1.2))
-        if label:
-            ax.text((a[0] + b[0]) / 2, (a[1] + b[1]) / 2 + 0.15, label, fontsize=8, ha="center")
+    def edge(name, side, offset=0.0):
+        cx, cy, w, h, _ = boxes[name]
+        return {"left": (cx - w / 2 - 0.05, cy + offset), "right": (cx + w / 2 + 0.05, cy + offset),
+                "top": (cx + offset, cy + h / 2 + 0.05), "bottom": (cx + offset, cy - h / 2 - 0.05)}[side]
 
-    arrow((1.3, 2.8), (3.7, 4.2), "x_t")
-    arrow((1.3, 2.5), (3.7, 2.5), "x_t")
-    arrow((5.5, 2.8), (5.0, 4.0), "n_t = K(x_t)")
-    arrow((3.7, 4.5), (1.0, 3.0), "u_t")
-    arrow((1.3, 2.2), (3.7, 0.8), "x_{t+1}")
-    arrow((5.5, 1.0), (5.5, 2.2), "xi -> eta -> nu: dC, dC0")
-    arrow((6.9, 4.3), (7.2, 4.3))
-    ax.set_title("Fig. 1: the sensorimotor loop (RL actor-critic probed by HK)")
+    def path(*points, arrow=True):
+        """A polyline through ``points``; the last segment ends in an arrow head."""
+        xs, ys = zip(*points)
+        if not arrow:
+            ax.plot(xs, ys, color="k", lw=1.1)
+            return
+        if len(points) > 2:
+            ax.plot(xs[:-1], ys[:-1], color="k", lw=1.1)
+        ax.annotate("", xy=points[-1], xytext=points[-2],
+                    arrowprops=dict(arrowstyle="-|>", lw=1.1, color="k", shrinkA=0, shrinkB=0))
+
+    def label(x, y, text, **kw):
+        kw = {"fontsize": 10, "ha": "center", "va": "center", **kw}
+        ax.text(x, y, text, **kw)
+
+    bus = 3.2  # the state x_t, from the world to every learner
+    path(edge("world", "right"), (bus, 4.0), arrow=False)
+    ax.plot([bus, bus], [1.4, 7.0], color="k", lw=1.1)
+    for name in ("critic", "actor", "hk", "error"):
+        path((bus, boxes[name][1]), edge(name, "left"))
+    label(2.7, 4.3, "$x_t$")
+    label(3.6, 1.7, "$x_{t+1}$")
+    # the reward, into the critic
+    path(edge("world", "top", 0.3), (1.6, 7.9), (5.8, 7.9), edge("critic", "top"))
+    label(1.35, 6.3, "$r_t$", ha="right")
+    # the TD error teaches the actor; the probe modulates its command
+    path(edge("critic", "bottom"), edge("actor", "top"))
+    label(6.0, 6.15, "$\\delta_t$", ha="left")
+    path(edge("hk", "top"), edge("actor", "bottom"))
+    label(6.0, 4.35, "$n_t = K(x_t)$", ha="left")
+    # the command drives the world and feeds the model
+    right = 12.2
+    path(edge("actor", "right"), (right, 5.3), (right, 0.35), (1.3, 0.35), edge("world", "bottom"))
+    path((right, 1.4), edge("model", "right"))
+    label(right + 0.15, 3.4, "$u_t$", ha="left")
+    label(6.5, 0.1, "torque $u^{\\max} u_t$", fontsize=8)
+    # the model's prediction, compared with x_{t+1}; the error teaches HK
+    path(edge("model", "left"), edge("error", "right"))
+    label(8.25, 1.7, "$\\hat x_{t+1}$")
+    path(edge("error", "top"), edge("hk", "bottom"))
+    label(6.0, 2.4, "$\\Delta C,\\ \\Delta C_0$ (Eq. dC, dC0)", ha="left")
+    ax.set_title("Fig. 1: the sensorimotor loop of the combined controller (RL actor-critic "
+                 "probed by HK)", fontsize=10)
     return ax
 
 
