@@ -52,6 +52,9 @@ class RowStreams:
         self.block = check_int("block", block, 1)
         self.buf = np.empty((len(self.gens), self.block, self.size))
         self.pos = np.full(len(self.gens), self.block)  # all empty: the first draw fills them
+        # each row's generator state before its current block was drawn (checkpoints keep this,
+        # not the block: set_state draws the block again)
+        self.starts = [None] * len(self.gens)
         self._rows = np.arange(len(self.gens))
 
     @property
@@ -70,6 +73,7 @@ class RowStreams:
             r = np.asarray(rows)
             idx = np.flatnonzero(r) if r.dtype == bool else r.astype(int)
         for i in idx[self.pos[idx] >= self.block]:
+            self.starts[i] = self.gens[i].bit_generator.state
             self.buf[i] = self.gens[i].standard_normal((self.block, self.size))
             self.pos[i] = 0
         if rows is None:
@@ -81,18 +85,24 @@ class RowStreams:
         return out
 
     def get_state(self) -> dict:
-        return {"gens": [g.bit_generator.state for g in self.gens], "buf": self.buf.copy(),
-                "pos": self.pos.copy()}
+        """Generator states, block starts and positions: small (the blocks are drawn again)."""
+        return {"gens": [g.bit_generator.state for g in self.gens], "starts": list(self.starts),
+                "pos": self.pos.copy(), "block": np.full(self.batch, self.block)}
 
     def set_state(self, state: dict) -> None:
         if len(state["gens"]) != self.batch:
             raise ValueError(f"state holds {len(state['gens'])} streams, this batch has {self.batch}")
-        for g, s in zip(self.gens, state["gens"]):
-            g.bit_generator.state = s
-        buf = np.asarray(state["buf"], dtype=float)
-        if buf.shape[0] != self.batch or buf.shape[2:] != (self.size,):
-            raise ValueError(f"state['buf'] must have shape ({self.batch}, block, {self.size}), "
-                             f"got {buf.shape}")
-        self.buf = buf.copy()
-        self.block = buf.shape[1]
-        self.pos = np.array(state["pos"], dtype=int)
+        block = int(np.asarray(state["block"]).reshape(-1)[0])
+        self.block = check_int("state['block']", block, 1)
+        self.buf = np.empty((self.batch, self.block, self.size))
+        self.pos = np.array(state["pos"], dtype=int).reshape(self.batch)
+        self.starts = list(state["starts"])
+        for i, (g, now) in enumerate(zip(self.gens, state["gens"])):
+            if self.pos[i] < self.block:
+                # the current block, drawn again from the state it was drawn from
+                g.bit_generator.state = self.starts[i]
+                self.buf[i] = g.standard_normal((self.block, self.size))
+                if g.bit_generator.state != now:
+                    raise ValueError(f"state of stream {i} is inconsistent: its block does not "
+                                     "lead to its generator state")
+            g.bit_generator.state = now

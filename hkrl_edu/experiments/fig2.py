@@ -198,7 +198,7 @@ def pendulum_job(cfg: PendulumConfig, controller: str, start: int, size: int, ou
         state = learner.get_state()
         write_row_checkpoint(ckpt_path, {
             e: {"progress": int(progress[i]), "trial": int(trial[i]), "u": u[i].copy(),
-                "lines": list(lines[i]), "learner": slice_row(state, i),
+                "learner": slice_row(state, i),
                 "env": _pendulum_env_rows(env, i), "reset_rng": _rng_state(resets[i])}
             for i, e in enumerate(index)})
 

@@ -205,7 +205,7 @@ def hexapod_job(cfg: HexapodConfig, controller: str, start: int, size: int, out:
         state = learner.get_state()
         write_row_checkpoint(ckpt_path, {
             r: {"progress": int(trial[i]), "trial": int(trial[i]), "u": u[i].copy(),
-                "lines": list(lines[i]), "learner": slice_row(state, i),
+                "learner": slice_row(state, i),
                 "counts": counts[i].copy()}
             for i, r in enumerate(runs)})
 

@@ -380,22 +380,47 @@ def stack_rows(rows: list):
 
 
 def write_row_checkpoint(path: Path, rows: dict) -> None:
-    """Write ``{index: row state}`` atomically (one file per job)."""
+    """Write ``{index: row state}`` atomically (one file per job, beside its CSV part).
+
+    A row's finished trials are not repeated here: they are the first ``row["trial"]`` lines of
+    that row in the job's CSV part, which is flushed before the checkpoint is written.
+    """
     atomic_write(path, pickle.dumps({"rows": rows}, protocol=pickle.HIGHEST_PROTOCOL))
 
 
+def _part_lines(csv_path: Path, rows: dict) -> dict:
+    """Each row's first ``trial`` lines in a CSV part (lines past the checkpoint are dropped)."""
+    by_row = {idx: [] for idx in rows}
+    with open(csv_path) as fh:
+        next(fh, None)
+        for line in fh:
+            line = line.rstrip("\n")
+            if not line:
+                continue
+            idx = int(line.split(",")[1])
+            if idx in by_row and len(by_row[idx]) < rows[idx]["trial"]:
+                by_row[idx].append(line)
+    for idx, lines in by_row.items():
+        if len(lines) != rows[idx]["trial"]:
+            raise ValueError(f"{csv_path} holds {len(lines)} finished trials of row {idx}, its "
+                             f"checkpoint {rows[idx]['trial']}: the part and checkpoint disagree")
+    return by_row
+
+
 def read_row_checkpoints(parts: Path, controller: str) -> dict:
-    """Every row state of ``controller`` found in ``parts/<controller>_*.ckpt``, by index.
+    """Every row state of ``controller`` found in ``parts/<controller>_*.ckpt``, by index, each
+    with ``lines``: the CSV lines of its finished trials.
 
     A row saved by several files (the run was resumed with another batch_size) is taken from the
     most advanced one (largest ``progress``), which continues the others.
     """
     best = {}
     for f in sorted(Path(parts).glob(f"{controller}_*.ckpt")):
-        ck = pickle.loads(f.read_bytes())
-        for idx, row in ck.get("rows", {}).items():
+        rows = pickle.loads(f.read_bytes()).get("rows", {})
+        lines = _part_lines(f.with_suffix(".csv"), rows)
+        for idx, row in rows.items():
             if idx not in best or row["progress"] > best[idx]["progress"]:
-                best[idx] = row
+                best[idx] = dict(row, lines=lines[idx])
     return best
 
 
@@ -410,7 +435,8 @@ def checkpoint_rows(path) -> dict:
     path = Path(path)
     ck = pickle.loads(path.read_bytes())
     if "rows" in ck:
-        return {idx: dict(row, values=[float(ln.split(",")[3]) for ln in row["lines"]])
+        lines = _part_lines(path.with_suffix(".csv"), ck["rows"])
+        return {idx: dict(row, values=[float(ln.split(",")[3]) for ln in lines[idx]])
                 for idx, row in ck["rows"].items()}
     with open(path.with_suffix(".csv"), "rb") as fh:  # the earlier format: one run per file
         text = fh.read(ck["csv_offset"]).decode()
