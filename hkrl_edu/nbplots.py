@@ -209,8 +209,7 @@ def occupancy_map(counts, n_grid: int = 15, *, grid=None, axis_names=None, title
     fig, axes = plt.subplots(rows, cols, figsize=(2.0 * cols + 1.2, 2.0 * rows + 0.6),
                              squeeze=False, sharex=grid is None, sharey=grid is None)
     norm = mcolors.LogNorm(vmin=1.0, vmax=max(1.0, float(c.max())))
-    cmap = plt.get_cmap("viridis").copy()
-    cmap.set_bad("0.85")
+    cmap = plt.get_cmap("viridis").with_extremes(bad="0.85")  # never visited: grey
     im = None
     for a in range(rows * cols):
         ax = axes[a // cols, a % cols]

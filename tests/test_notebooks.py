@@ -230,3 +230,87 @@ def test_nbplots_finite_difference_and_autocorrelation():
     for t in range(1, len(n)):
         n[t] = a * n[t - 1] + np.sqrt(1 - a * a) * rng.standard_normal(8)
     np.testing.assert_allclose(autocorrelation(n[100:], 5), a ** np.arange(6), atol=0.02)
+
+
+def _segments_display(ax):
+    """Every line segment of ``ax`` (plotted lines and annotation arrows) in display coordinates."""
+    import numpy as np
+
+    segs = []
+    for line in ax.get_lines():
+        xy = ax.transData.transform(np.column_stack(line.get_data()))
+        segs += list(zip(xy[:-1], xy[1:]))
+    for ann in ax.texts:
+        if getattr(ann, "arrow_patch", None) is not None:
+            segs.append(tuple(ax.transData.transform([ann.xyann, ann.xy])))
+    return segs
+
+
+def test_fig1_sketch_labels_sit_beside_the_arrows_and_name_every_signal():
+    """Fig. 1: no signal label touches a line or an arrow; the model is fed u_t, the critic r_t."""
+    import numpy as np
+
+    from hkrl_edu.plotting import sensorimotor_loop
+
+    ax = sensorimotor_loop()
+    fig = ax.figure
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    labels = [t for t in ax.texts if getattr(t, "arrow_patch", None) is None
+              and t.get_bbox_patch() is None and t.get_text()]
+    names = {t.get_text() for t in labels}
+    for needed in ("$x_t$", "$r_t$", "$u_t$", "$\\delta_t$", "$n_t = K(x_t)$", "$\\hat x_{t+1}$"):
+        assert needed in names, f"Fig. 1 has no label {needed!r}: {sorted(names)}"
+    boxes = [t for t in ax.patches]
+    assert len(boxes) == 6, "world, critic, actor, HK, error, model"
+    segs = _segments_display(ax)
+    for t in labels:
+        bb = t.get_window_extent(renderer)
+        for a, b in segs:
+            pts = np.linspace(a, b, 200)
+            inside = ((pts[:, 0] > bb.x0) & (pts[:, 0] < bb.x1) & (pts[:, 1] > bb.y0)
+                      & (pts[:, 1] < bb.y1))
+            assert not inside.any(), f"label {t.get_text()!r} lies on a line of Fig. 1"
+    # the model box receives an arrow (u_t) and the critic box one from above (r_t)
+    model = next(p for p in ax.patches if p.get_x() > 8.0)
+    ends = [ann.xy for ann in ax.texts if getattr(ann, "arrow_patch", None) is not None]
+    mx1 = model.get_x() + model.get_width()
+    assert any(mx1 <= x <= mx1 + 0.2 for x, _ in ends), "no arrow into the model from the right (u_t)"
+    import matplotlib.pyplot as plt
+
+    plt.close(fig)
+
+
+def test_nbplots_label_their_axes_and_keep_legends_off_the_data():
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    from hkrl_edu.hexapod import AXIS_LIMITS, AXIS_NAMES
+    from hkrl_edu.nbplots import curves, field, occupancy_map, traces
+    from hkrl_edu.ngnet import Grid
+
+    x = np.linspace(0, 1, 50)
+    ax = curves(x, {"a": x, "b": x ** 2}, xlabel="t (s)", ylabel="y (m)")
+    ax.figure.canvas.draw()
+    leg = ax.get_legend().get_window_extent()
+    assert leg.x0 >= ax.get_window_extent().x1, "the curves legend must sit outside the axes"
+    plt.close(ax.figure)
+
+    ax = field(lambda X, Y: X * Y, (-1, 1), (-1, 1), xlabel="a", ylabel="b", clabel="f (J)")
+    assert [a.get_ylabel() for a in ax.figure.axes if a is not ax] == ["f (J)"]
+    plt.close(ax.figure)
+
+    fig = traces(x, {"E (J)": x}, refs={"E (J)": {"upright": 0.5}}, yscale={"E (J)": "symlog"})
+    assert fig.axes[0].get_yscale() == "symlog"
+    assert [t.get_text() for t in fig.axes[0].get_legend().get_texts()] == ["upright"]
+    plt.close(fig)
+
+    counts = np.random.default_rng(0).poisson(3.0, size=(12, 225))
+    fig = occupancy_map(counts, grid=Grid.hexapod(AXIS_LIMITS), axis_names=AXIS_NAMES)
+    panels, cbar = fig.axes[:12], fig.axes[-1]
+    assert "visits" in cbar.get_ylabel()
+    assert all(a.get_xlabel() == "angle (rad)" for a in panels[6:])
+    assert panels[0].get_ylabel() == "angular velocity (rad/s)"
+    x0, x1 = panels[0].get_xlim()
+    assert np.isclose(x1 - x0, 2 * AXIS_LIMITS[0] * 15 / 14), "the lift axis spans +-pi/8 plus half a cell"
+    plt.close(fig)
