@@ -92,6 +92,14 @@ class RowStreams:
     def set_state(self, state: dict) -> None:
         if len(state["gens"]) != self.batch:
             raise ValueError(f"state holds {len(state['gens'])} streams, this batch has {self.batch}")
+        if "buf" in state:  # the first format of 2026-12-16 (results/fig2): the blocks stored
+            buf = np.asarray(state["buf"], dtype=float)
+            self.buf, self.block = buf.copy(), buf.shape[1]
+            self.pos = np.array(state["pos"], dtype=int)
+            self.starts = [None] * self.batch
+            for g, now in zip(self.gens, state["gens"]):
+                g.bit_generator.state = now
+            return
         block = int(np.asarray(state["block"]).reshape(-1)[0])
         self.block = check_int("state['block']", block, 1)
         self.buf = np.empty((self.batch, self.block, self.size))
