@@ -108,21 +108,35 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=_nonneg_int, default=0,
                    help="seed of the start state (default 0)")
 
-    p = sub.add_parser("assignment", help="make student notebooks or grade a submission",
-                       description="Course assignments from the reference notebooks.")
+    p = sub.add_parser("assignment", help="make student notebooks or grade submissions",
+                       description="Course assignments from the reference notebooks "
+                                   "(docs/teaching.md).")
     asub = p.add_subparsers(dest="action", required=True, metavar="ACTION")
-    pm = asub.add_parser("make", help="student notebooks with solutions replaced by stubs")
+    pm = asub.add_parser("make", help="student notebooks: solutions stubbed, hidden cells removed")
     pm.add_argument("source", type=Path, help="folder of reference notebooks")
     pm.add_argument("--out", type=Path, required=True, help="output folder (not the source)")
-    pg = asub.add_parser("grade", help="grade a submitted notebook or module, equation by equation")
-    pg.add_argument("submission", type=Path, help="a .ipynb notebook or a .py module")
-    pg.add_argument("--report", type=Path, default=None, help="write a CSV or JSON report here")
-    pg.add_argument("--timeout", type=float, default=120.0, help="seconds allowed to execute it")
+    pg = asub.add_parser("grade", help="grade submitted notebooks or modules, equation by equation")
+    pg.add_argument("submission", type=Path, nargs="+", help=".ipynb notebooks or .py modules")
     pg.add_argument("--source", type=Path, default=None,
-                    help="the reference notebooks folder: runs their hidden tests and expects "
-                         "every exercise they define")
+                    help="the reference notebooks (folder or file): runs their hidden tests and "
+                         "expects every exercise they define")
+    pg.add_argument("--gradebook", type=Path, default=None,
+                    help="write a CSV with one row per student and one column per equation")
+    pg.add_argument("--messages", type=Path, default=None,
+                    help="write the messages here, one line each (default: next to --gradebook, "
+                         "NAME_messages.csv)")
+    pg.add_argument("--student", choices=("auto", "stem", "folder"), default="auto",
+                    help="name students by file name (stem) or folder; auto: stem when all "
+                         "submissions share one folder")
+    pg.add_argument("--report", type=Path, default=None,
+                    help="one submission's report as CSV or JSON")
+    pg.add_argument("--timeout", type=float, default=120.0,
+                    help="seconds allowed per call of a function and per cell (default 120)")
     pg.add_argument("--points", default=None,
-                    help="points per equation: 'dC=3,dC0=2' or a JSON file (default 1 each)")
+                    help="points: 'dC=6,dC.hidden=2' or a JSON file (default 3 per check, 1 per "
+                         "hidden tests)")
+    pg.add_argument("--seed", type=_nonneg_int, default=None,
+                    help="seed of the graded cases (default HKRL_EDU_GRADE_SEED, else 2011)")
     return parser
 
 
@@ -164,9 +178,9 @@ def _dispatch(args) -> int | None:
         print(f"wrote {path or args.out}")
         return 0
     if args.command == "assignment":
-        from hkrl_edu import grading
+        from hkrl_edu.grading import cli_grade, cli_make
 
-        return getattr(grading, f"cli_{args.action}")(args)
+        return cli_make(args) if args.action == "make" else cli_grade(args)
     raise AssertionError(args.command)  # pragma: no cover
 
 

@@ -129,7 +129,7 @@ def test_every_section_has_formula_show_exercise_and_check():
         assert head["cell_type"] == "markdown" and "$$" in head["source"], (
             f"{where}: the section must open with markdown containing the formula in $$ ... $$")
         codes = [c for c in cells if c["cell_type"] == "code"]
-        assert codes and codes[0]["source"].strip() == f'show("{label}")', (
+        assert codes and re.sub(r"^### (BEGIN|END) HIDDEN TESTS$", "", codes[0]["source"], flags=re.M).strip() == f'show("{label}")', (
             f"{where}: the first code cell must be show({label!r})")
 
         func = eq.func

@@ -1,0 +1,289 @@
+r"""Reference notebooks -> student notebooks, and the nbgrader metadata of the reference notebooks.
+
+The convention, in each equation's section of a reference notebook (``docs/teaching.md``):
+
+* a code cell ``show("LABEL")`` inside a hidden-tests region: the package's code, shown in the
+  reference notebook and removed from the student's, which keeps the formula (in the markdown);
+* the exercise cell, first line ``# Exercise: Eq. (LABEL)``, defining the registered function (and,
+  for Eq. (2), ``ngnet_basis``) with its body between ``### BEGIN SOLUTION`` / ``### END SOLUTION``;
+* the check cell ``check("LABEL", NAME)``;
+* a hidden-tests cell: ``check_cases(...)`` between ``### BEGIN HIDDEN TESTS`` / ``### END HIDDEN
+  TESTS``.
+
+These are nbgrader's markers, and :func:`nbgrader_metadata` gives each of these cells nbgrader's
+metadata (solution cell; autograded test cells with points and grade_id; locked cells), so that
+``nbgrader generate_assignment`` and ``nbgrader autograde`` work on the reference notebooks as they
+are.  :func:`make_assignment` does what ``generate_assignment`` does, without nbgrader.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import re
+from pathlib import Path
+
+from hkrl_edu.equations import EQUATIONS
+
+SOLUTION_BEGIN = "### BEGIN SOLUTION"
+SOLUTION_END = "### END SOLUTION"
+HIDDEN_BEGIN = "### BEGIN HIDDEN TESTS"
+HIDDEN_END = "### END HIDDEN TESTS"
+
+EXERCISE_RE = re.compile(r"^\s*#\s*Exercise:\s*Eq\.\s*\(\s*([^)\s]+)\s*\)")
+SHOW_RE = re.compile(r'^show\("([^"]+)"\)$')
+CHECK_RE = re.compile(r'^check\("([^"]+)",\s*(\w+)\)$')
+
+
+def _marker(line: str, marker: str) -> bool:
+    return line.strip().startswith(marker)
+
+
+def student_source(source: str, *, markdown: bool = False, where: str = "cell") -> str:
+    """The student version of one cell's source.
+
+    Each solution region, the marker lines included, becomes ``raise NotImplementedError()`` at the
+    indentation of its ``### BEGIN SOLUTION`` line (``YOUR ANSWER HERE`` in a markdown cell); each
+    hidden-tests region, markers included, is removed.  Text without markers is returned unchanged.
+
+    Raises
+    ------
+    ValueError
+        On a region that is not closed, or an END marker without BEGIN, naming ``where``.
+    """
+    out: list[str] = []
+    state = None  # None, "solution" or "hidden"
+    for no, line in enumerate(source.splitlines(keepends=True), 1):
+        if state is None:
+            if _marker(line, SOLUTION_BEGIN):
+                indent = line[: len(line) - len(line.lstrip())]
+                stub = "YOUR ANSWER HERE" if markdown else "raise NotImplementedError()"
+                out.append(indent + stub + "\n")
+                state = "solution"
+            elif _marker(line, HIDDEN_BEGIN):
+                state = "hidden"
+            elif _marker(line, SOLUTION_END) or _marker(line, HIDDEN_END):
+                raise ValueError(f"{where}: line {no}: {line.strip()!r} without a matching BEGIN "
+                                 "marker")
+            else:
+                out.append(line)
+        else:
+            if _marker(line, SOLUTION_END if state == "solution" else HIDDEN_END):
+                state = None
+            elif _marker(line, SOLUTION_BEGIN) or _marker(line, HIDDEN_BEGIN):
+                region = "solution" if state == "solution" else "hidden-tests"
+                raise ValueError(f"{where}: line {no}: {line.strip()!r} inside a {region} region")
+    if state is not None:
+        marker = SOLUTION_END if state == "solution" else HIDDEN_END
+        raise ValueError(f"{where}: a {state} region is not closed by {marker!r}")
+    text = "".join(out)
+    if source and not source.endswith("\n") and text.endswith("\n"):
+        text = text[:-1]
+    return text
+
+
+def hidden_code(source: str) -> str:
+    """The lines inside the hidden-tests regions of a cell, dedented."""
+    import textwrap
+
+    inside, buf = False, []
+    for ln in source.splitlines():
+        if _marker(ln, HIDDEN_BEGIN):
+            inside = True
+        elif _marker(ln, HIDDEN_END):
+            inside = False
+        elif inside:
+            buf.append(ln)
+    return textwrap.dedent("\n".join(buf)) + "\n" if buf else ""
+
+
+def read_notebook(path):
+    """nbformat v4 notebook; cells without an id get a deterministic one (nbformat would pick a
+    random one, which would make ``make``'s output differ from run to run)."""
+    import nbformat
+
+    raw = json.loads(Path(path).read_text(encoding="utf-8"))
+    had_id = [isinstance(c, dict) and "id" in c for c in raw.get("cells", [])]
+    nb = nbformat.reads(json.dumps(raw), as_version=4)
+    for i, cell in enumerate(nb.cells):
+        if i >= len(had_id) or not had_id[i]:
+            text = f"{Path(path).name}:{i}:{cell.get('source', '')}"
+            cell["id"] = hashlib.sha1(text.encode()).hexdigest()[:12]
+    if nb.get("nbformat_minor", 0) < 5:
+        nb["nbformat_minor"] = 5
+    return nb
+
+
+def _source(cell) -> str:
+    src = cell.get("source", "")
+    return "".join(src) if isinstance(src, list) else src
+
+
+def exercise_cells(nb) -> list[tuple[int, str, str]]:
+    """``(cell index, label, source)`` of each code cell whose first non-blank line is
+    ``# Exercise: Eq. (LABEL)``."""
+    out = []
+    for i, cell in enumerate(nb["cells"]):
+        if cell.get("cell_type") != "code":
+            continue
+        src = _source(cell)
+        m = EXERCISE_RE.match(next((ln for ln in src.splitlines() if ln.strip()), ""))
+        if m:
+            out.append((i, m.group(1), src))
+    return out
+
+
+# -- nbgrader metadata ----------------------------------------------------------------------------
+
+
+def _meta(grade_id: str, *, grade=False, solution=False, locked=False, points=None) -> dict:
+    meta = {"grade": grade, "grade_id": grade_id, "locked": locked, "schema_version": 3,
+            "solution": solution, "task": False}
+    if grade:
+        meta["points"] = float(points or 0.0)
+    return meta
+
+
+def cell_roles(nb) -> list[tuple[int, str, str]]:
+    """``(cell index, role, label)`` of the cells the convention gives a role: ``setup`` (the
+    import cell of ``hkrl_edu.grading``), ``show``, ``exercise``, ``check`` and ``hidden``."""
+    roles, label = [], None
+    for i, cell in enumerate(nb["cells"]):
+        if cell.get("cell_type") != "code":
+            continue
+        src = _source(cell)
+        visible = student_source(src, where=f"cell {i}").strip()
+        m_ex = EXERCISE_RE.match(next((ln for ln in src.splitlines() if ln.strip()), ""))
+        m_show = SHOW_RE.match(student_source(src.replace(HIDDEN_BEGIN, "").replace(
+            HIDDEN_END, ""), where=f"cell {i}").strip())
+        m_check = CHECK_RE.match(visible)
+        if m_ex:
+            label = m_ex.group(1)
+            roles.append((i, "exercise", label))
+        elif m_show and not visible:
+            roles.append((i, "show", m_show.group(1)))
+        elif m_check:
+            roles.append((i, "check", m_check.group(1)))
+        elif HIDDEN_BEGIN in src and not visible and label is not None:
+            roles.append((i, "hidden", label))
+        elif label is None and "from hkrl_edu.grading import" in src:
+            roles.append((i, "setup", ""))
+    return roles
+
+
+def nbgrader_metadata(nb, name: str, points: dict, hidden_points: dict) -> dict[int, dict]:
+    """``{cell index: nbgrader metadata}`` for the cells of :func:`cell_roles` (``name``: the
+    notebook's stem, for the setup cell's grade_id)."""
+    out = {}
+    for i, role, label in cell_roles(nb):
+        if role == "setup":
+            out[i] = _meta(f"setup_{name}", locked=True)
+        elif role == "show":
+            out[i] = _meta(f"show_{label}", grade=True, locked=True, points=0.0)
+        elif role == "exercise":
+            m = re.search(r"^def (\w+)\(", _source(nb["cells"][i]), re.MULTILINE)
+            name = m.group(1) if m else ""
+            main = label not in EQUATIONS or name == EQUATIONS[label].func.__name__
+            out[i] = _meta(f"exercise_{label}" + ("" if main else f"_{name}"), solution=True)
+        elif role == "check":
+            out[i] = _meta(f"check_{label}", grade=True, locked=True, points=points[label])
+        else:
+            out[i] = _meta(f"hidden_{label}", grade=True, locked=True, points=hidden_points[label])
+    return out
+
+
+# -- make -----------------------------------------------------------------------------------------
+
+
+def _student_notebook(nb, where: str):
+    counts = {"solutions": 0, "hidden": 0, "exercises": len(exercise_cells(nb)), "dropped": 0}
+    kept = []
+    for i, cell in enumerate(nb.cells):
+        src = _source(cell)
+        counts["solutions"] += sum(1 for ln in src.splitlines() if _marker(ln, SOLUTION_BEGIN))
+        n_hidden = sum(1 for ln in src.splitlines() if _marker(ln, HIDDEN_BEGIN))
+        counts["hidden"] += n_hidden
+        cell["source"] = student_source(src, markdown=cell.get("cell_type") == "markdown",
+                                        where=f"{where}, cell {i}")
+        if n_hidden and not cell["source"].strip():
+            counts["dropped"] += 1  # a cell that was only hidden code (show, hidden tests)
+            continue
+        if cell.get("cell_type") == "code":
+            cell["outputs"] = []
+            cell["execution_count"] = None
+            cell.get("metadata", {}).pop("execution", None)
+        kept.append(cell)
+    nb.cells = kept
+    return nb, counts
+
+
+def _is_within(child: Path, parent: Path) -> bool:
+    try:
+        child.relative_to(parent)
+        return True
+    except ValueError:
+        return False
+
+
+def _notebook_files(source) -> tuple[list[Path], Path]:
+    src = Path(source)
+    if not src.exists():
+        raise ValueError(f"source must be a folder of .ipynb notebooks, got {str(src)!r} "
+                         "(not found)")
+    if src.is_file() and src.suffix != ".ipynb":
+        raise ValueError(f"source must be a folder of .ipynb notebooks, got {str(src)!r}")
+    files = [src] if src.is_file() else sorted(p for p in src.glob("*.ipynb") if p.is_file())
+    if not files:
+        raise ValueError(f"source must be a folder of .ipynb notebooks, got {str(src)!r} "
+                         "(no notebooks)")
+    return files, (src.parent if src.is_file() else src).resolve()
+
+
+def make_assignment(source_dir, out_dir, *, verbose: bool = True) -> list[Path]:
+    """Write a student version of every ``.ipynb`` in ``source_dir`` to ``out_dir``.
+
+    Solution regions become ``raise NotImplementedError()`` stubs (the ``def`` line and docstring
+    stay, so the signature is the reference's); hidden-test regions are removed, and a cell that
+    held only hidden code (the ``show`` cells with the package's code, the hidden tests) is
+    dropped; outputs and execution counts are cleared.  Running it twice gives byte-identical
+    files, and running it on student notebooks changes nothing.
+
+    Raises
+    ------
+    ValueError
+        If the source does not exist or holds no notebook, if ``out_dir`` is the source folder or
+        inside it, or if a notebook's markers are unbalanced.
+    """
+    import nbformat
+
+    files, src_dir = _notebook_files(source_dir)
+    out = Path(out_dir)
+    if _is_within(out.resolve(), src_dir):
+        raise ValueError(f"--out must not be the source folder or inside it (it would overwrite the"
+                         f" solutions), got out={str(out)!r}, source={str(source_dir)!r}")
+    out.mkdir(parents=True, exist_ok=True)
+    written = []
+    for path in files:
+        nb, counts = _student_notebook(read_notebook(path), where=path.name)
+        target = out / path.name
+        text = nbformat.writes(nb)
+        with open(target, "w", encoding="utf-8", newline="\n") as fh:
+            fh.write(text if text.endswith("\n") else text + "\n")
+        written.append(target)
+        if verbose:
+            print(f"wrote {target}  ({counts['exercises']} exercises, {counts['solutions']} "
+                  f"solution regions stubbed, {counts['hidden']} hidden regions removed)")
+            _warn_convention(nb, path.name)
+    return written
+
+
+def _warn_convention(nb, name: str) -> None:
+    """Print a warning for exercise cells that do not follow the convention."""
+    for i, label, src in exercise_cells(nb):
+        if label not in EQUATIONS:
+            print(f"  warning: {name}, cell {i}: Eq. ({label}) is not a registered label")
+            continue
+        fname = EQUATIONS[label].func.__name__
+        if not re.search(rf"^def {re.escape(fname)}\(", src, re.MULTILINE):
+            print(f"  warning: {name}, cell {i}: the Eq. ({label}) exercise does not define "
+                  f"{fname}()")
