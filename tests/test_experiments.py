@@ -465,3 +465,13 @@ def test_hexapod_batched_runs_equal_runs_alone(tmp_path):
     a = (tmp_path / "b3" / "hexapod.csv").read_text()
     assert a == (tmp_path / "b1" / "hexapod.csv").read_text()
     assert len(a.strip().splitlines()) == 1 + 2 * 3 * 2
+
+
+def test_hexapod_no_restart_runs_windows_and_refuses_resume(tmp_path):
+    cfg = HexapodConfig(runs=2, trials=2, trial_duration=1.0, checkpoint_trials=1, no_restart=True,
+                        controllers=("rl",))
+    run_hexapod(cfg, tmp_path / "a", progress=False)
+    lines = (tmp_path / "a" / "hexapod.csv").read_text().strip().splitlines()
+    assert len(lines) == 1 + 2 * 2
+    with pytest.raises(ValueError, match="no-restart"):
+        run_hexapod(cfg, tmp_path / "a", resume=True, progress=False)

@@ -235,11 +235,12 @@ def hexapod_job(cfg: HexapodConfig, controller: str, start: int, size: int, out:
                     if not truncated.all():
                         raise RuntimeError("the runs of a batch must end their trials together")
                     trial += 1
-                    if not cfg.no_restart:
-                        obs_new = np.stack([
-                            env.reset(seed=trial_seed(cfg.seed, r, int(k)))[0].astype(float)
-                            for env, r, k in zip(envs, runs, trial)])
-                        new = np.ones(size, dtype=bool)
+                    # the next trial (with no_restart the env keeps the robot where it is and
+                    # only starts a new 20 s window; the learner then starts no new trial)
+                    obs_new = np.stack([
+                        env.reset(seed=trial_seed(cfg.seed, r, int(k)))[0].astype(float)
+                        for env, r, k in zip(envs, runs, trial)])
+                    new = None if cfg.no_restart else np.ones(size, dtype=bool)
                 u = learner.step(obs, rewards.copy(), new_trial=new, obs_new=obs_new)
             done_here += 1
             if done_here % cfg.checkpoint_trials == 0 or np.all(trial >= cfg.trials):
