@@ -33,9 +33,7 @@ MAX_ELEMENTS = 10**7
 _PREFIX = struct.Struct("<IQ")
 
 #: Modules the submission may not import (their top-level name).
-BLOCKED_MODULES = frozenset(
-    {"hkrl_edu", "subprocess", "_posixsubprocess", "multiprocessing", "ctypes", "_ctypes", "pty"}
-)
+BLOCKED_MODULES = frozenset({"hkrl_edu", "_posixsubprocess", "ctypes", "_ctypes"})
 #: Audit events refused outright: processes, signals, foreign functions.
 BLOCKED_EVENTS = frozenset(
     {
@@ -200,6 +198,12 @@ def _install_guards(blocked_roots: list[str]) -> None:
         if event in _PATH_EVENTS and args and forbidden(args[0]):
             raise PermissionError(f"{event} of {args[0]!r} is not allowed while grading")
 
+    import subprocess  # numpy.testing and others import it; its process launcher is refused
+
+    def _refuse(*args, **kwargs):
+        raise PermissionError("starting a process is not allowed while grading")
+
+    subprocess._fork_exec = _refuse
     for name in list(sys.modules):
         if name.partition(".")[0] in BLOCKED_MODULES:
             del sys.modules[name]
@@ -215,7 +219,7 @@ def _student_frame(tb) -> str:
     here, npdir = os.path.abspath(__file__), os.path.dirname(np.__file__)
     for fr in reversed(traceback.extract_tb(tb)):
         fn = fr.filename if fr.filename.startswith("<") else os.path.abspath(fr.filename)
-        if fn == here or fn.startswith(npdir):
+        if fn == here or fn.startswith(npdir) or fn.startswith("<frozen"):
             continue
         where = f"line {fr.lineno}" + (f" in {fr.name}()" if fr.name != "<module>" else "")
         line = (fr.line or "").strip()

@@ -218,6 +218,8 @@ def source_unit(func) -> tuple[str, str]:
 
 
 _LIVE: dict = {}
+#: The results of the checks run so far (the grader counts a hidden test's cases with it).
+RECORDED: list = []
 
 
 def _submission_for(units, timeout: float) -> Submission:
@@ -372,8 +374,11 @@ def _check(label, func, *, seed=None, n_cases=None, points=None, timeout=None,
         return _zero(label, EQUATIONS[label].func.__name__, points, early)
     with warnings.catch_warnings():  # a warning on stderr would cost the cell its nbgrader points
         warnings.simplefilter("ignore")
-        return evaluate(label, target, names, family_cases=family_cases, points=points,
-                        timeout=timeout)
+        res = evaluate(label, target, names, family_cases=family_cases, points=points,
+                       timeout=timeout)
+    del RECORDED[:-100]
+    RECORDED.append(res)
+    return res
 
 
 def check(label: str, func, *, seed: int | None = None, n_cases: int | None = None,

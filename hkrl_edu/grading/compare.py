@@ -113,7 +113,9 @@ def _compare_one(label, key, ref, case, got, exp, rtol, atol, where, part) -> st
     if g is None or not (_issubdtype(g.dtype, _number) or g.dtype == bool):
         return f"{where}: expected a numeric array, got {typename(got)}"
     if g.shape != e.shape:
-        return _shape_message(where, g, e)
+        known = mistakes.known_mistake(key, case, g, e, part)
+        return _shape_message(where, g, e) if known is None else (
+            f"{where}: shape {e.shape} expected, got {g.shape}\nhint: {known}")
     if _issubdtype(g.dtype, _floating) and g.dtype.itemsize < 8:
         return (f"{where}: the result has dtype {g.dtype}, float64 expected\n"
                 "hint: compute in float64 (numpy's default); do not convert to a lower precision")

@@ -28,6 +28,7 @@ from hkrl_edu.equations import EQUATIONS
 from hkrl_edu.grading import cases, notebooks, policy
 from hkrl_edu.grading._runner import Cell, Submission
 from hkrl_edu.grading.check import (
+    RECORDED,
     CheckFailed,
     CheckResult,
     FamilyResult,
@@ -258,6 +259,8 @@ def run_hidden(label: str, code: str, sub, names: dict, points: float) -> Family
     """Run an equation's hidden-test code here, the student's functions as proxies."""
     ns = {"np": np, "check": check, "check_cases": check_cases, "Case": cases.Case,
           "__name__": "__hidden_tests__"}
+    done = RECORDED
+    done.clear()
     ns.update({name: Proxy(sub, name) for name in names})
     try:
         exec(compile(code, f"<hidden tests of Eq. ({label})>", "exec"), ns)
@@ -270,7 +273,9 @@ def run_hidden(label: str, code: str, sub, names: dict, points: float) -> Family
     except Exception as exc:  # noqa: BLE001 - the instructor's test itself is broken
         return FamilyResult(cases.HIDDEN, False, 0.0, points,
                             f"the hidden tests raised {type(exc).__name__}: {exc}", 0, "error")
-    return FamilyResult(cases.HIDDEN, True, points, points, "the hidden tests pass", 0)
+    n = sum(r.n_cases for r in done)
+    done.clear()
+    return FamilyResult(cases.HIDDEN, True, points, points, "the hidden tests pass", n)
 
 
 def _grade_label(label, sub, names, hidden, *, seed, n_cases, pts, hpts) -> CheckResult:
