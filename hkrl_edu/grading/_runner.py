@@ -28,7 +28,7 @@ from hkrl_edu.grading import _sandbox
 
 PACKAGE_DIR = Path(__file__).resolve().parent.parent
 SANDBOX_SCRIPT = Path(_sandbox.__file__).resolve()
-#: Seconds a new sandbox may take to start (python + numpy), on top of the item's own limit.
+#: Seconds a new sandbox may take to start (python + numpy) before its first request.
 STARTUP_ALLOWANCE = 60.0
 
 
@@ -82,6 +82,7 @@ class Sandbox:
         self.blocked = [str(PACKAGE_DIR), *map(str, blocked)]
         self._ids = itertools.count(1)
         self.proc = None
+        self._startup_error = ""
         self._start()
 
     def _start(self) -> None:
@@ -99,17 +100,24 @@ class Sandbox:
         os.close(to_child_r)
         os.close(from_child_w)
         self._w, self._r = to_child_w, from_child_r
-        self._fresh = True
+        try:  # python and numpy start, the guards go up: then the limits are the items' own
+            reply, _ = self._read_frame(time.monotonic() + STARTUP_ALLOWANCE)
+            if reply.get("status") != "ready":
+                raise ValueError(f"an unexpected first reply {reply!r}")
+        except (TimeoutError, EOFError, OSError, ValueError) as exc:
+            code = self.kill()
+            self._startup_error = self._crash_message(code, exc)
 
     # -- requests --------------------------------------------------------------------------------
 
     def request(self, header: dict, arrays: dict | None, timeout: float) -> tuple[dict, dict]:
         """Send one request and wait for its reply; :class:`SandboxDied` on timeout or crash."""
         if self.proc is None:
-            raise SandboxDied(Outcome("crashed", message="the sandbox is closed"))
+            msg = self._startup_error or "the sandbox is closed"
+            raise SandboxDied(Outcome("crashed", message=f"the grader could not start: {msg}"
+                                      if self._startup_error else msg))
         rid = next(self._ids)
-        limit = timeout + (STARTUP_ALLOWANCE if self._fresh else 0.0)
-        deadline = time.monotonic() + limit
+        deadline = time.monotonic() + timeout
         try:
             frame = _sandbox.pack_frame(dict(header, id=rid), arrays)
             self._write(frame, deadline)
@@ -124,7 +132,6 @@ class Sandbox:
         except (EOFError, OSError, ValueError) as exc:
             code = self.kill()
             raise SandboxDied(Outcome("crashed", message=self._crash_message(code, exc))) from None
-        self._fresh = False
         return reply, out
 
     def exec_cell(self, code: str, filename: str, timeout: float) -> Outcome:

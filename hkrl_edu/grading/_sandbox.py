@@ -282,6 +282,7 @@ def main(argv: list[str]) -> None:
     _install_guards(config.get("blocked", []))
     ns: dict = {"__name__": "__submission__", "__builtins__": builtins}
     exec("import numpy as np", ns)
+    send_frame(fd_out, {"status": "ready", "id": 0})
     while True:
         try:
             header, arrays = recv_frame(fd_in)

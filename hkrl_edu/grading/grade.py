@@ -291,7 +291,7 @@ def _grade_label(label, sub, names, hidden, *, seed, n_cases, pts, hpts) -> Chec
         res = _combine(label, res.name, res.families + [extra])
     errs = sub.errors_for(label)
     if errs and not res.passed:
-        if res.message.endswith("is not defined") or errs[-1].startswith("syntax error"):
+        if errs[-1].startswith("syntax error"):
             res.message = errs[-1]
         else:
             res.message += f"\n(note: {errs[-1]})"
