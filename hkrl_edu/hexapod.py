@@ -12,14 +12,23 @@ passes ``physicsClientId`` to every call and disconnects on :meth:`HexapodEnv.cl
 
 Time steps
 ----------
-* **physics step** ``physics_dt = 1 / physics_hz`` (default 200 Hz, 5 ms): one
-  ``stepSimulation``.  The knee spring-damper torques are recomputed and applied before *every*
-  physics step (an explicit spring needs this; Bullet clears applied torques after each step).
+* **physics step** ``physics_dt = 1 / physics_hz`` (default 100 Hz, 10 ms, LpzRobots' default
+  simulation step): one ``stepSimulation``.  The knee spring-damper torques are recomputed and
+  applied before *every* physics step (an explicit spring needs this; Bullet clears applied
+  torques after each step).
 * **control step** ``control_dt = 1 / control_hz`` (default 50 Hz, 20 ms, the paper's
   dt = 0.02 s): one :meth:`HexapodEnv.step`.  The 12 servo targets are set once, then
-  ``substeps = physics_hz / control_hz`` physics steps run (4 at the defaults; 240 Hz would give
-  48 Hz control, since 240 / 50 is not an integer).  200 Hz and 240 Hz give gait speeds within 2 %;
-  200 Hz runs about 20 % faster (see docs/benchmarks_hexapod.md).
+  ``substeps = physics_hz / control_hz`` physics steps run (2 at the defaults, 4 at 200 Hz; 240 Hz
+  would give 48 Hz control, since 240 / 50 is not an integer).
+
+100 Hz against 200 Hz (docs/benchmarks_hexapod.md, "Physics step"): the same standing height
+(0.1046 vs 0.1048 m), servo time constant (0.14-0.16 s) and speeds (tripod 0.212 vs 0.206 m/s,
+random commands 0.038 vs 0.038 m/s) at about half the CPU per trial.  What the coarser step
+costs: the lift servo holds a load 0.009 rad short instead of 0.005 (the solver converges less
+per step; 60 iterations would restore 200 Hz's figure), and the explicit knee spring-damper sits
+much nearer its stability limit (it explodes from c = 0.023 or k = 1.5 at 100 Hz, from c = 0.05
+or k = 16 at 200 Hz; defaults c = 0.02, k = 1).  The committed 3 x 4000-trial Fig. 4 run used
+200 Hz (``HexapodConfig.physics_hz``).
 
 Axis order (the learners depend on it)
 --------------------------------------
@@ -44,8 +53,9 @@ Pitfalls met (and handled here)
 * ``positionGain`` acts per physics step: the same kp is 20 % slower at 200 Hz than at 240 Hz, so
   the default kp scales with the rate.  The URDF's joint velocity limit is ignored by
   ``POSITION_CONTROL`` (measured), and the array form of the motor call has no maxVelocity.
-* The explicit knee damper is unstable for c dt / I > 2 (c = 0.1 explodes at 200 Hz); the
-  constructor refuses such values.
+* The explicit knee spring-damper explodes well inside the isolated-tibia bound c dt / I < 2:
+  the femur and the floating thorax recoil, so a knee torque sees a smaller inertia.  The
+  constructor refuses (c, k) beyond the measured boundary (see ``knee_c``).
 * Bullet clears applied torques after every ``stepSimulation``: the knee torques are re-applied
   before every physics step, not once per control step.
 
@@ -80,6 +90,7 @@ from hkrl_edu._validate import as_finite, check_int, check_nonnegative, check_po
 __all__ = [
     "AXIS_LIMITS",
     "AXIS_NAMES",
+    "KNEE_INERTIA_FRACTION",
     "LEGS",
     "LIFT_LIMIT",
     "REST_HEIGHT",
@@ -164,6 +175,12 @@ REST_HEIGHT = 0.105
 #: Bound of the observation space's angular velocities, rad/s (the default servos stay below
 #: ~15 rad/s; a servo with kp 0.3 reaches ~65 rad/s).  Not enforced: it only declares the space.
 MAX_SPEED = 100.0
+#: The knee spring-damper's stability bounds (see HexapodEnv, ``knee_c``) are those of an
+#: isolated tibia with this fraction of its inertia about the knee: a knee torque also moves the
+#: femur and the floating thorax.  Fitted to the measured explosions at 100 and 200 Hz (c scans
+#: at k = 1, k scans at c = 0.01 and 0.02: every exploding setting lies beyond the bound; the
+#: fraction implied by the scans lies between 0.77 and 0.86), docs/benchmarks_hexapod.md.
+KNEE_INERTIA_FRACTION = 0.8
 #: Knee names in leg order.
 KNEE_NAMES: tuple[str, ...] = tuple(f"{leg}_knee" for leg in LEGS)
 
@@ -340,7 +357,8 @@ class HexapodEnv(_EnvBase):
         ``"rgb_array"``: :meth:`render` returns an (H, W, 3) uint8 image from PyBullet's CPU
         ``ER_TINY_RENDERER``, a camera following the thorax, over a checkered floor (visual only).
     physics_hz : int
-        Physics rate, a multiple of ``control_hz`` (default 200: 4 substeps per control step).
+        Physics rate, a multiple of ``control_hz`` (default 100, LpzRobots' 10 ms step: 2 substeps
+        per control step; 200 gives 4).
     control_hz : int
         Control rate (default 50 Hz, dt = 0.02 s as in the paper).
     trial_duration : float
@@ -350,18 +368,26 @@ class HexapodEnv(_EnvBase):
         the gait saturates the lift servos, 0.5-5 walk alike).
     position_gain : float or None
         Bullet POSITION_CONTROL ``positionGain`` kp (a per-physics-step gain).  None (default)
-        gives kp = 7.2 / physics_hz (0.036 at 200 Hz, 0.030 at 240 Hz), which keeps the servo's
+        gives kp = 7.2 / physics_hz (0.072 at 100 Hz, 0.036 at 200 Hz), which keeps the servo's
         time constant at about physics_dt / kp = 0.14 s whatever the physics rate.  A faster servo
         (kp 0.3) makes random commands thrash and "walk" at 0.1-0.3 m/s; 0.036 keeps random
         commands near 0.04 m/s (1 s windows) while the tripod gait walks at ~0.2 m/s.
     velocity_gain : float
         ``velocityGain`` kd (default 1.0).
     knee_k : float
-        Knee spring stiffness k, N m / rad (default 1.0; >= 0.3 keeps the knees off their stops).
+        Knee spring stiffness k, N m / rad (default 1.0; >= 0.3 keeps the knees off their stops;
+        at most 1.21 at 100 Hz with c = 0.02, 12.8 at 200 Hz, see ``knee_c``).
     knee_c : float
-        Knee damping c, N m s / rad (default 0.02).  The explicit damper is stable only if
-        c dt / I < 2 and k dt^2 / I + 2 c dt / I < 4 (I = 1.63e-4 kg m^2, the tibia about the knee);
-        violating this raises ValueError (0.1 explodes at 200 Hz).
+        Knee damping c, N m s / rad (default 0.02).  The spring-damper is explicit (its torque
+        comes from the state after the last physics step), so it is stable only for small
+        a = k dt^2 / I and b = c dt / I (I = 1.63e-4 kg m^2, the tibia about the knee).  An
+        isolated tibia on a fixed femur needs b < 2 and a + 2 b < 4; in the robot the femur and
+        the floating thorax recoil, and the measured explosions (stress trials with random,
+        bang-bang and alternating commands, docs/benchmarks_hexapod.md) fit the same bounds
+        with ``KNEE_INERTIA_FRACTION`` = 0.8 of I: b < 1.6 and a + 2 b < 3.2.  Beyond them the
+        constructor raises ValueError.  At 100 Hz that allows c < 0.0211 (k = 1) and
+        k < 1.21 (c = 0.02): the defaults are 5 % inside; c = 0.023 and k = 1.5 explode.  At
+        200 Hz c < 0.0496 and k < 12.8 (c = 0.05 and k = 16 explode).
     knee_rest : float
         Knee rest angle q0, rad, in [-pi/4, pi/4] (default 0: tibia vertical).
     foot_friction : float
@@ -370,7 +396,13 @@ class HexapodEnv(_EnvBase):
     speed_window : float
         Reward window in s (default 1.0); a whole number of control steps.
     num_solver_iterations : int
-        Bullet's ``numSolverIterations`` (default 50; 10-20 let the standing robot sink and creep).
+        Bullet's ``numSolverIterations`` (default 50), the sequential-impulse passes per physics
+        step over the contacts, joint limits and servo motors.  Chosen by the behaviour checks at
+        100 Hz (docs/benchmarks_hexapod.md): 50 passes all of them; 40 and 30 leave the lift
+        servo 0.017 and 0.035 rad short of its target under the leg's weight (check: < 0.01),
+        20 also lets the standing thorax sink 1.4 mm, 10 creeps 0.8 mm/s and chatters.  Each
+        iteration costs about 1 % of a trial's CPU at 100 Hz (30 would save 17 %); 60 matches
+        the servo accuracy of 200 Hz / 50 at about +8 %.
     reset_height : float
         Thorax height at reset, m (default 0.15: every foot clears the ground at any hip angle).
     reset_angle_scale : float
@@ -407,7 +439,7 @@ class HexapodEnv(_EnvBase):
     def __init__(
         self,
         render_mode: str | None = None,
-        physics_hz: int = 200,
+        physics_hz: int = 100,
         control_hz: int = 50,
         trial_duration: float = 20.0,
         servo_force: float = 2.0,
@@ -467,23 +499,24 @@ class HexapodEnv(_EnvBase):
         if not self.urdf.is_file():
             raise ValueError(f"urdf must be an existing file, got {str(self.urdf)!r}")
 
-        # stability of the explicit knee spring-damper (symplectic Euler, isolated tibia):
-        # b = c dt / I < 2 and a + 2 b < 4 with a = k dt^2 / I
+        # stability of the explicit knee spring-damper: b = c dt / I < 2 f and a + 2 b < 4 f
+        # with a = k dt^2 / I (symplectic Euler, an isolated tibia has f = 1; the measured
+        # explosions in the whole robot give f = KNEE_INERTIA_FRACTION)
         self.knee_inertia = _tibia_inertia_about_knee(self.urdf)
-        dt, inertia = self.physics_dt, self.knee_inertia
-        c_max = 2.0 * inertia / dt
+        dt, inertia, f = self.physics_dt, self.knee_inertia, KNEE_INERTIA_FRACTION
+        c_max = 2.0 * f * inertia / dt
         if self.knee_c >= c_max:
             raise ValueError(
                 f"knee_c must lie in [0, {c_max:.4g}) at physics_hz={self.physics_hz} "
-                f"(explicit damper stability c dt / I < 2, I = {inertia:.4g} kg m^2), "
+                f"(explicit damper stability c dt / I < {2 * f:g}, I = {inertia:.4g} kg m^2), "
                 f"got {knee_c!r}"
             )
-        k_max = (4.0 - 2.0 * self.knee_c * dt / inertia) * inertia / dt**2
+        k_max = (4.0 * f - 2.0 * self.knee_c * dt / inertia) * inertia / dt**2
         if self.knee_k >= k_max:
             raise ValueError(
                 f"knee_k must lie in [0, {k_max:.4g}) at physics_hz={self.physics_hz} and "
-                f"knee_c={self.knee_c} (explicit spring stability k dt^2/I + 2 c dt/I < 4), "
-                f"got {knee_k!r}"
+                f"knee_c={self.knee_c} (explicit spring stability k dt^2/I + 2 c dt/I < "
+                f"{4 * f:g}), got {knee_k!r}"
             )
 
         self.axis_names = AXIS_NAMES

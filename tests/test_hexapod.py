@@ -20,6 +20,7 @@ from hkrl_edu import hexapod
 from hkrl_edu.hexapod import (
     AXIS_LIMITS,
     AXIS_NAMES,
+    KNEE_INERTIA_FRACTION,
     LEGS,
     HexapodEnv,
     p,
@@ -204,17 +205,19 @@ def _tibia_inertia_about_knee_from_urdf():
     return inertia[1, 1] + m * (com[0] ** 2 + com[2] ** 2)
 
 
-def test_knee_spring_oscillation_and_return():
+@pytest.mark.parametrize("hz", [100, 200])
+def test_knee_spring_oscillation_and_return(hz):
     """Deflect a knee of a robot fixed in the air and release it.
 
     Lightly damped (c = 0.002, zeta ~ 0.08) the oscillation period is 2 pi sqrt(I_eff / k) within
-    10 % (measured 3 % shorter: gravity adds m g d = 0.022 N m/rad and the femur yields a little).
-    The knee returns to its rest angle.
+    10 % (measured 3 % shorter at 200 Hz, 7 % at 100 Hz: gravity adds m g d = 0.022 N m/rad, the
+    femur yields a little, and the explicit step, 8 per period at 100 Hz, shortens it).  The knee
+    returns to its rest angle.
     """
     i_eff = _tibia_inertia_about_knee_from_urdf()
     assert i_eff == pytest.approx(1.629e-4, rel=1e-3)
     k = 1.0
-    env = HexapodEnv(physics_hz=200, control_hz=200, knee_k=k, knee_c=0.002,
+    env = HexapodEnv(physics_hz=hz, control_hz=hz, knee_k=k, knee_c=0.002,
                      reset_angle_scale=0.0, reset_velocity=0.0, reset_height=0.5)
     try:
         env.reset(seed=0)
@@ -223,7 +226,7 @@ def test_knee_spring_oscillation_and_return():
         p.resetJointState(env.robot_id, knee, 0.3, 0.0, physicsClientId=env.client_id)
         env._read_joints()  # the env reads joint states once per physics step
         q = []
-        for _ in range(400):  # 2 s at 200 Hz, one physics step per env step
+        for _ in range(2 * hz):  # 2 s, one physics step per env step
             env.step(np.zeros(12))
             q.append(env.knee_angles[1])
         q = np.array(q)
@@ -235,13 +238,14 @@ def test_knee_spring_oscillation_and_return():
         expected = 2.0 * math.pi * math.sqrt(i_eff / k)
         assert period == pytest.approx(expected, rel=0.10)
         assert abs(q[-1]) < 0.005  # back at rest (q0 = 0)
-        assert np.all(np.abs(q[200:]) < 0.01)
+        assert np.all(np.abs(q[hz:]) < 0.01)
     finally:
         env.close()
 
 
-def test_knee_default_damping_returns_to_rest():
-    env = HexapodEnv(reset_angle_scale=0.0, reset_velocity=0.0, reset_height=0.5)
+@pytest.mark.parametrize("hz", [100, 200])
+def test_knee_default_damping_returns_to_rest(hz):
+    env = HexapodEnv(physics_hz=hz, reset_angle_scale=0.0, reset_velocity=0.0, reset_height=0.5)
     try:
         env.reset(seed=0)
         _fixed_in_air(env)
@@ -255,22 +259,78 @@ def test_knee_default_damping_returns_to_rest():
         env.close()
 
 
-def test_knee_stability_bound_is_validated():
+@pytest.mark.parametrize(("hz", "c_boom", "k_boom", "c_ok", "k_ok"),
+                         [(100, 0.023, 1.5, 0.021, 1.2), (200, 0.05, 16.0, 0.048, 12.0)])
+def test_knee_stability_bound_is_validated(hz, c_boom, k_boom, c_ok, k_ok):
+    """The constructor refuses the knee settings that were measured to explode (stress trials,
+    docs/benchmarks_hexapod.md): c = 0.023 or k = 1.5 at 100 Hz, c = 0.05 or k = 16 at 200 Hz,
+    the other at its default.  The measured stable neighbours are accepted."""
+    env = HexapodEnv(physics_hz=hz)  # the defaults (k 1, c 0.02) lie inside the bound
+    env.close()
+    for kw in ({"knee_c": c_ok}, {"knee_k": k_ok}):
+        HexapodEnv(physics_hz=hz, **kw).close()
     with pytest.raises(ValueError, match="knee_c"):
-        HexapodEnv(knee_c=0.1)  # c dt / I = 3.1 > 2 at 200 Hz: the explicit damper explodes
+        HexapodEnv(physics_hz=hz, knee_c=c_boom)
     with pytest.raises(ValueError, match="knee_k"):
-        HexapodEnv(knee_k=50.0)
+        HexapodEnv(physics_hz=hz, knee_k=k_boom)
+    with pytest.raises(ValueError, match="knee_c"):
+        HexapodEnv(physics_hz=hz, knee_c=0.1)
+    with pytest.raises(ValueError, match="knee_k"):
+        HexapodEnv(physics_hz=hz, knee_k=50.0)
+    # the bound is the isolated tibia's with KNEE_INERTIA_FRACTION of its inertia
+    env = HexapodEnv(physics_hz=hz)
+    try:
+        c_max = 2 * KNEE_INERTIA_FRACTION * env.knee_inertia / env.physics_dt
+    finally:
+        env.close()
+    with pytest.raises(ValueError, match="knee_c"):
+        HexapodEnv(physics_hz=hz, knee_k=0.0, knee_c=c_max)
+    HexapodEnv(physics_hz=hz, knee_k=0.0, knee_c=0.99 * c_max).close()
 
 
+@pytest.mark.parametrize("hz", [100, 200])
+def test_knee_damper_is_stable_under_alternating_commands(hz):
+    """The hardest shaking a 50 Hz controller can command (every axis +-1, flipping each control
+    step) for 5 s: no explosion, and the knees stay slow (measured over 60 x 20 s at 100 Hz:
+    <= 26 rad/s; the unstable mode, just beyond the bound, runs at 60-100 rad/s)."""
+    env = HexapodEnv(physics_hz=hz)
+    try:
+        env.reset(seed=0)
+        sign = np.sign(np.random.default_rng(0).uniform(-1.0, 1.0, 12))
+        knee_speed = 0.0
+        for n in range(250):
+            _, _, _, _, info = env.step(sign * (-1.0) ** n)
+            knee_speed = max(knee_speed, max(abs(s[1]) for s in env._knee_state))
+            assert info["base_pos"][2] < 0.3
+        assert knee_speed < 40.0
+        assert np.all(np.abs(env.knee_angles) < math.pi / 4)
+    finally:
+        env.close()
+
+
+def test_default_physics_step_is_10_ms():
+    """LpzRobots' 10 ms step: 100 Hz physics, 2 substeps per 20 ms control step, 50 iterations."""
+    env = HexapodEnv()
+    try:
+        assert env.physics_hz == 100 and env.physics_dt == pytest.approx(0.01)
+        assert env.substeps == 2 and env.control_dt == pytest.approx(0.02)
+        assert env.num_solver_iterations == 50
+        assert env.position_gain == pytest.approx(0.072)
+    finally:
+        env.close()
+
+
+@pytest.mark.parametrize("hz", [100, 200])
 @pytest.mark.parametrize("axis", [0, 1], ids=["lift", "swing"])
-def test_servo_step_response(axis):
+def test_servo_step_response(axis, hz):
     """A full-range step on one hip axis of a robot fixed in the air.
 
-    Documented servo (200 Hz, kp 0.036, kd 1, 2 N m): time constant ~0.14 s; within 5 % of the
-    step after 0.5 s; within 0.01 rad after 1 s (the lift servo sags ~0.005 rad under the leg's
-    weight).
+    Documented servo (kp 7.2 / physics_hz, kd 1, 2 N m): time constant ~0.14 s (t63 0.16 s for
+    the lift at 100 Hz); within 5 % of the step after 0.5 s; within 0.01 rad after 1 s (the lift
+    servo sags under the leg's weight, 0.005 rad at 200 Hz and 0.009 at 100 Hz: the solver
+    converges less per step; 30 iterations at 100 Hz would leave 0.035).
     """
-    env = HexapodEnv(reset_angle_scale=0.0, reset_velocity=0.0, reset_height=0.5)
+    env = HexapodEnv(physics_hz=hz, reset_angle_scale=0.0, reset_velocity=0.0, reset_height=0.5)
     try:
         env.reset(seed=0)
         _fixed_in_air(env)
@@ -289,21 +349,42 @@ def test_servo_step_response(axis):
         env.close()
 
 
-def test_standing_with_zero_commands(env):
+@pytest.mark.parametrize("hz", [100, 200])
+def test_standing_with_zero_commands(hz):
     """Zero commands for 10 s: after 1 s of settling the thorax stays above 0.095 m (rest 0.105)."""
-    env.reset(seed=1)
-    z, speed = [], []
-    for _ in range(500):
-        _, r, terminated, truncated, info = env.step(np.zeros(12))
-        z.append(info["base_pos"][2])
-        speed.append(r)
-        assert not terminated and not truncated
-    z = np.array(z)
-    assert z[50:].min() > 0.095
-    assert np.ptp(z[100:]) < 1e-3  # still
-    assert max(speed[100:]) < 0.005  # not creeping
-    up = np.array(p.getMatrixFromQuaternion(env.base_orientation)).reshape(3, 3)[2, 2]
-    assert up > 0.99
+    env = HexapodEnv(physics_hz=hz)
+    try:
+        env.reset(seed=1)
+        z, speed = [], []
+        for _ in range(500):
+            _, r, terminated, truncated, info = env.step(np.zeros(12))
+            z.append(info["base_pos"][2])
+            speed.append(r)
+            assert not terminated and not truncated
+        z = np.array(z)
+        assert z[50:].min() > 0.095
+        assert np.ptp(z[100:]) < 1e-3  # still
+        assert max(speed[100:]) < 0.005  # not creeping
+        up = np.array(p.getMatrixFromQuaternion(env.base_orientation)).reshape(3, 3)[2, 2]
+        assert up > 0.99
+    finally:
+        env.close()
+
+
+def test_standing_for_a_minute_at_100_hz():
+    """Zero commands for 60 s at the default 100 Hz: the thorax rides within 1 mm of its 200 Hz
+    height (0.1048 m; measured 0.1046-0.1047) and creeps less than 20 mm from 2 s to 60 s
+    (measured 5.9-9.5 mm over seeds 0-2; 200 Hz 0.3-6.2 mm), far below the random-command speed
+    of ~0.04 m/s."""
+    env = HexapodEnv(trial_duration=60.0)
+    try:
+        env.reset(seed=2)
+        pos = np.array([env.step(np.zeros(12))[4]["base_pos"] for _ in range(env.trial_steps)])
+    finally:
+        env.close()
+    assert abs(pos[100:, 2].mean() - 0.1048) < 1e-3
+    assert np.ptp(pos[100:, 2]) < 1e-3
+    assert np.hypot(*(pos[-1, :2] - pos[100, :2])) < 0.020
 
 
 def test_tripod_gait_walks(env):
@@ -397,11 +478,12 @@ def test_same_seed_same_actions_bitwise_identical():
         b.close()
 
 
-def test_reset_is_independent_of_history():
+@pytest.mark.parametrize("hz", [100, 200])
+def test_reset_is_independent_of_history(hz):
     """reset(seed=s) + the same actions is bitwise identical after other trials (also a flip)."""
     actions = _random_actions(1, 200)
-    fresh = HexapodEnv()
-    used = HexapodEnv()
+    fresh = HexapodEnv(physics_hz=hz)
+    used = HexapodEnv(physics_hz=hz)
     try:
         ref = _run(fresh, 7, actions)
         _run(used, 1, _random_actions(2, 500))
@@ -477,11 +559,12 @@ def test_render_mode_does_not_change_physics():
 
 
 # ------------------------------------------------------------------------------------ API
-def test_check_env():
+@pytest.mark.parametrize("hz", [100, 200])
+def test_check_env(hz):
     from gymnasium.utils.env_checker import check_env
 
     for mode in (None, "rgb_array"):
-        env = HexapodEnv(render_mode=mode, render_width=64, render_height=48)
+        env = HexapodEnv(physics_hz=hz, render_mode=mode, render_width=64, render_height=48)
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("error")  # any checker warning fails the test, except
@@ -617,9 +700,10 @@ def test_random_actions_are_a_slow_baseline():
 
 @pytest.mark.slow
 def test_physics_rate_barely_matters():
-    """200 Hz (kp 0.036) and 240 Hz (48 Hz control, kp 0.030) give gait speeds within 5 %."""
+    """100 Hz (kp 0.072), 200 Hz (kp 0.036) and 240 Hz (48 Hz control, kp 0.030) give gait
+    speeds within 5 % of each other (measured 20 s trials: 0.212, 0.206, 0.204 m/s)."""
     speeds = []
-    for hz, ctrl in ((200, 50), (240, 48)):
+    for hz, ctrl in ((100, 50), (200, 50), (240, 48)):
         env = HexapodEnv(physics_hz=hz, control_hz=ctrl, trial_duration=10.0)
         try:
             env.reset(seed=0)
@@ -628,7 +712,7 @@ def test_physics_rate_barely_matters():
             speeds.append(info["mean_speed"])
         finally:
             env.close()
-    assert speeds[0] == pytest.approx(speeds[1], rel=0.05)
+    assert max(speeds) == pytest.approx(min(speeds), rel=0.05)
 
 
 def test_module_has_no_global_client():
