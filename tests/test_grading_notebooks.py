@@ -1,0 +1,125 @@
+"""The reference notebooks' nbgrader metadata, and make_assignment()."""
+
+from __future__ import annotations
+
+import json
+
+import nbformat
+import pytest
+from _grading_support import NOTEBOOKS, notebook
+
+from hkrl_edu.cli import main as cli_main
+from hkrl_edu.equations import EQUATIONS
+from hkrl_edu.grading import exercise_cells, make_assignment, policy, student_source
+from hkrl_edu.grading.notebooks import cell_roles, nbgrader_metadata
+
+REFS = sorted(NOTEBOOKS.glob("*.ipynb"))
+
+
+def test_the_metadata_of_the_reference_notebooks_is_in_step_with_the_points():
+    """Every cell with a role carries nbgrader's metadata, the points are POINTS and
+    HIDDEN_POINTS; no other cell has any.  (To update: notebooks.nbgrader_metadata.)"""
+    for path in REFS:
+        nb = nbformat.read(path, as_version=4)
+        want = nbgrader_metadata(nb, path.stem, policy.POINTS, policy.HIDDEN_POINTS)
+        got = {i: c.metadata["nbgrader"] for i, c in enumerate(nb.cells) if "nbgrader" in c.metadata}
+        assert got == want, path.name
+
+
+def test_every_equation_has_a_hidden_show_cell_an_exercise_a_check_and_hidden_tests():
+    roles: dict[str, list[str]] = {}
+    for path in REFS:
+        for _, role, label in cell_roles(nbformat.read(path, as_version=4)):
+            if label:
+                roles.setdefault(label, []).append(role)
+    assert sorted(roles) == sorted(EQUATIONS)
+    for label, got in roles.items():
+        want = ["show", "exercise", "check", "hidden"]
+        if label == "2":  # the basis has its own exercise cell
+            want = ["show", "exercise", "exercise", "check", "hidden"]
+        assert got == want, (label, got)
+
+
+@pytest.fixture
+def refdir(tmp_path):
+    d = tmp_path / "reference"
+    src = nbformat.read(NOTEBOOKS / "03_pendulum.ipynb", as_version=4)
+    nb = nbformat.v4.new_notebook(metadata=src.metadata)
+    nb.cells = src.cells
+    d.mkdir()
+    nbformat.write(nb, d / "03_pendulum.ipynb")
+    return d
+
+
+def test_make_stubs_solutions_and_drops_the_show_and_hidden_cells(refdir, tmp_path, capsys):
+    out = tmp_path / "student"
+    assert make_assignment(refdir, out) == [out / "03_pendulum.ipynb"]
+    assert "2 exercises, 2 solution regions stubbed, 4 hidden regions removed" in capsys.readouterr().out
+    nb = nbformat.read(out / "03_pendulum.ipynb", as_version=4)
+    nbformat.validate(nb)
+    text = (out / "03_pendulum.ipynb").read_text()
+    assert "BEGIN SOLUTION" not in text and "HIDDEN" not in text and "show(" not in text.replace(
+        "from hkrl_edu.equations import show", "")
+    for _, label, src in exercise_cells(nb):
+        name = EQUATIONS[label].func.__name__
+        assert f"def {name}(" in src and "    raise NotImplementedError()" in src
+        assert "return" not in src
+    ref = nbformat.read(refdir / "03_pendulum.ipynb", as_version=4)
+    assert len(nb.cells) == len(ref.cells) - 4
+    assert any(c.source == 'check("11", td_error_euler)' for c in nb.cells)
+    for cell in nb.cells:
+        if cell.cell_type == "code":
+            assert cell.outputs == [] and cell.execution_count is None
+
+
+def test_make_is_deterministic_and_a_fixed_point_on_student_notebooks(refdir, tmp_path):
+    a, b, c = tmp_path / "a", tmp_path / "b", tmp_path / "c"
+    make_assignment(refdir, a, verbose=False)
+    make_assignment(refdir, b, verbose=False)
+    assert (a / "03_pendulum.ipynb").read_bytes() == (b / "03_pendulum.ipynb").read_bytes()
+    make_assignment(a, c, verbose=False)
+    assert (a / "03_pendulum.ipynb").read_bytes() == (c / "03_pendulum.ipynb").read_bytes()
+    raw = json.loads((refdir / "03_pendulum.ipynb").read_text())
+    raw["nbformat_minor"] = 4
+    for cell in raw["cells"]:
+        cell.pop("id", None)
+    (tmp_path / "old").mkdir()
+    (tmp_path / "old" / "x.ipynb").write_text(json.dumps(raw))
+    make_assignment(tmp_path / "old", tmp_path / "d", verbose=False)
+    make_assignment(tmp_path / "old", tmp_path / "e", verbose=False)
+    assert (tmp_path / "d" / "x.ipynb").read_bytes() == (tmp_path / "e" / "x.ipynb").read_bytes()
+
+
+def test_make_refuses_to_write_into_the_source_and_rejects_bad_markers(refdir, tmp_path, capsys):
+    before = (refdir / "03_pendulum.ipynb").read_bytes()
+    for out in (refdir, refdir / "student", refdir / "." / "x" / ".."):
+        with pytest.raises(ValueError, match="must not be the source folder or inside it"):
+            make_assignment(refdir, out, verbose=False)
+    assert (refdir / "03_pendulum.ipynb").read_bytes() == before
+    assert cli_main(["assignment", "make", str(refdir), "--out", str(refdir / "x")]) == 2
+    assert "must not be the source folder" in capsys.readouterr().err
+    with pytest.raises(ValueError, match="not found"):
+        make_assignment(tmp_path / "nope", tmp_path / "out")
+    (tmp_path / "empty").mkdir()
+    with pytest.raises(ValueError, match="no notebooks"):
+        make_assignment(tmp_path / "empty", tmp_path / "out")
+    with pytest.raises(ValueError, match="not closed"):
+        student_source("def f():\n    ### BEGIN SOLUTION\n    return 1\n")
+    with pytest.raises(ValueError, match="without a matching BEGIN"):
+        student_source("x = 1\n### END HIDDEN TESTS\n")
+    with pytest.raises(ValueError, match="inside a solution region"):
+        student_source("### BEGIN SOLUTION\n### BEGIN HIDDEN TESTS\n")
+    notebook(tmp_path / "warn" / "w.ipynb", ["# Exercise: Eq. (99)\ndef f():\n    pass"])
+    make_assignment(tmp_path / "warn", tmp_path / "w_out")
+    assert "Eq. (99) is not a registered label" in capsys.readouterr().out
+
+
+def test_student_source_keeps_indentation_and_text_without_markers():
+    src = ("def f(x):\n    '''doc'''\n    ### BEGIN SOLUTION\n    y = x\n    return y\n"
+           "    ### END SOLUTION")
+    assert student_source(src) == "def f(x):\n    '''doc'''\n    raise NotImplementedError()"
+    assert student_source("a = 1\n### BEGIN HIDDEN TESTS\nassert a\n### END HIDDEN TESTS\nb = 2") == (
+        "a = 1\nb = 2")
+    assert student_source("plain\ntext") == "plain\ntext"
+    assert student_source("### BEGIN SOLUTION\nanswer\n### END SOLUTION\n", markdown=True) == (
+        "YOUR ANSWER HERE\n")
