@@ -24,10 +24,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from hkrl_edu._numerics import wrap_angle
 from hkrl_edu._streams import RowStreams
 from hkrl_edu.actor_critic import ActorCritic
 from hkrl_edu.homeokinesis import HomeokineticController, motor_command
-from hkrl_edu.ngnet import Grid, wrap_angle
+from hkrl_edu.ngnet import Grid
 from hkrl_edu.noise import ColouredNoise
 
 __all__ = ["CONTROLLERS", "Learner", "PendulumSensors", "HexapodSensors"]

@@ -31,15 +31,11 @@ from functools import cached_property
 
 import numpy as np
 
+from hkrl_edu._numerics import wrap_angle  # re-exported: the periodic axis's wrapped differences
 from hkrl_edu._validate import as_finite, check_int, check_positive
 from hkrl_edu.equations import equation
 
 __all__ = ["Grid", "features", "features_dx", "ngnet", "ngnet_dx", "wrap_angle"]
-
-
-def wrap_angle(x):
-    """Wrap an angle to [-pi, pi)."""
-    return (np.asarray(x) + np.pi) % (2.0 * np.pi) - np.pi
 
 
 @dataclass(frozen=True)

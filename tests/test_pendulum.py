@@ -17,8 +17,6 @@ from hypothesis import strategies as st
 from hkrl_edu.pendulum import (
     PendulumParams,
     PendulumSwingUp,
-    PendulumSwingUpBatch,
-    animate,
     elliptic_solution,
     energy,
     period,
@@ -27,6 +25,8 @@ from hkrl_edu.pendulum import (
     video,
     wrap_angle,
 )
+from hkrl_edu.pendulum_batch import PendulumSwingUpBatch
+from hkrl_edu.render import animate_pendulum
 
 P = PendulumParams()
 FRICTIONLESS = PendulumParams(mu=0.0)
@@ -591,15 +591,29 @@ def test_batch_equals_single_rows_to_1e_12():
 
 
 def test_single_env_is_batch_of_one():
+    """The env and a one-row batch are two implementations of the task: the same numbers, bit for
+    bit, through swings, an over-rotation and its penalty, truncation and new trials."""
     env = PendulumSwingUp()
     obs, _ = env.reset(seed=3)
     b = PendulumSwingUpBatch(1)
     b.reset(None, state=env.state[None])
-    for k in range(100):
-        u = np.sin(0.1 * k)
-        obs, r, *_ = env.step(np.array([u], dtype=np.float32))
-        ob, rb, _, _ = b.step(np.array([np.float32(u)]))
+    ends = {"terminated": 0, "truncated": 0}
+    for k in range(3000):
+        # pump energy until the first over-rotation, then gentle swings that run to 20 s
+        u = np.float32(np.sign(obs[1]) if not ends["terminated"] else 0.3 * np.sin(0.1 * k))
+        obs, r, term, trunc, info = env.step(np.array([u], dtype=np.float32))
+        ob, rb, db, ib = b.step(np.array([u]))
         assert np.array_equal(env.state, b.state[0]) and r == rb[0]
+        space = env.observation_space
+        assert np.array_equal(obs, np.clip(ob[0].astype(np.float32), space.low, space.high))
+        assert (term or trunc) == db[0] and term == (db[0] and ib["over_rotated"][0])
+        assert info == {"t_up": ib["t_up"][0], "over_rotated": ib["over_rotated"][0],
+                        "in_penalty": ib["in_penalty"][0], "time": ib["time"][0]}
+        if term or trunc:
+            ends["terminated" if term else "truncated"] += 1
+            obs, _ = env.reset()
+            b.reset(None, state=env.state[None])
+    assert ends["terminated"] >= 1 and ends["truncated"] >= 1, ends
 
 
 # ------------------------------------------------------------------------------------------------
@@ -611,7 +625,7 @@ def test_animate_and_video_write_gifs(tmp_path):
     from PIL import Image
 
     th = np.pi + 0.5 * np.cos(np.linspace(0, 4, 25))
-    p = animate(th, 0.04, tmp_path / "a.gif", fps=25)
+    p = animate_pendulum(th, 0.04, tmp_path / "a.gif", fps=25)
     with Image.open(p) as im:
         assert im.n_frames == 25
     q = video(tmp_path / "v.gif", seconds=0.4, seed=1, fps=25, policy=lambda obs: 1.0)

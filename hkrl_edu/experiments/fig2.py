@@ -159,7 +159,7 @@ def pendulum_job(cfg: PendulumConfig, controller: str, start: int, size: int, ou
     ``stop_after_steps`` interrupts the job (``KeyboardInterrupt``) after that many control steps,
     right after a checkpoint; the tests use it to stand in for a killed run.
     """
-    from hkrl_edu.pendulum import PendulumSwingUpBatch
+    from hkrl_edu.pendulum_batch import PendulumSwingUpBatch
 
     part_path, ckpt_path = _job_part(out, controller, start, size)
     cid = CONTROLLERS.index(controller)
