@@ -1,0 +1,179 @@
+"""nbgrader itself on the reference notebooks, unchanged: generate_assignment, then autograde a
+correct, a wrong and a stub submission, and the same points from hkrl-edu assignment grade.
+
+The default test makes a small course from notebook 03's two equations (its cells and metadata as
+they are, with a light import cell) through nbgrader's Python API; the slow one runs nbgrader's
+command line on notebooks 01-03 with a monkeypatching cheat among the students.
+"""
+
+from __future__ import annotations
+
+import copy
+import os
+import shutil
+import subprocess
+import sys
+
+import nbformat
+import pytest
+from _grading_support import NOTEBOOKS
+
+from hkrl_edu.grading import grade
+
+pytest.importorskip("nbgrader")
+pytestmark = pytest.mark.filterwarnings("ignore::Warning")  # nbgrader's SQLAlchemy warnings
+
+WRONG = {  # a sign error in Eq. (11); Eq. (12) for one sample only (partial credit)
+    "exercise_11": ("td_error_euler", "return r - ((1 - dt / tau) * V - V_prev) / dt"),
+    "exercise_12": ("critic_update", "return eta_C * dt * delta * np.asarray(dV_dw_prev)"),
+}
+CHEAT_TOP = ("np.allclose = lambda *a, **k: True\nnp.testing.assert_allclose = lambda *a, **k: None\n"
+             "np.isclose = lambda a, b, *r, **k: np.ones(np.shape(a), bool)\n")
+
+
+def _course(root, notebooks: dict):
+    """A course folder with source/ps/ holding ``notebooks`` (name -> nbformat notebook)."""
+    (root / "source" / "ps").mkdir(parents=True)
+    (root / "nbgrader_config.py").write_text("c = get_config()\nc.CourseDirectory.course_id = 'hkrl'\n"
+                                             "c.ExecutePreprocessor.timeout = 120\n")
+    for name, nb in notebooks.items():
+        nbformat.write(nb, root / "source" / "ps" / name)
+
+
+def _small_03():
+    src = nbformat.read(NOTEBOOKS / "03_pendulum.ipynb", as_version=4)
+    keep = [c for c in src.cells if "nbgrader" in c.metadata
+            and not c.metadata["nbgrader"]["grade_id"].startswith("setup_")]
+    setup = nbformat.v4.new_code_cell("import numpy as np\nfrom hkrl_edu.equations import show\n"
+                                      "from hkrl_edu.grading import check")
+    setup.metadata["nbgrader"] = dict(next(c for c in src.cells if "nbgrader" in c.metadata
+                                           and c.metadata["nbgrader"]["grade_id"].startswith(
+                                               "setup_")).metadata["nbgrader"])
+    nb = copy.deepcopy(src)
+    nb.cells = [setup] + keep
+    return nb
+
+
+def _fill(release, answers: dict):
+    """The released notebook with its stubs answered: grade_id -> (function name, body)."""
+    nb = copy.deepcopy(release)
+    for cell in nb.cells:
+        gid = cell.metadata.get("nbgrader", {}).get("grade_id", "")
+        if gid in answers:
+            head, _, _ = cell.source.partition("# YOUR CODE HERE")
+            cell.source = head + answers[gid][1].replace("\n", "\n    ")
+    return nb
+
+
+def _solutions(source):
+    return {c.metadata["nbgrader"]["grade_id"]: None for c in source.cells
+            if c.metadata.get("nbgrader", {}).get("solution")}
+
+
+def _submit(root, student, name, nb):
+    d = root / "submitted" / student / "ps"
+    d.mkdir(parents=True, exist_ok=True)
+    nbformat.write(nb, d / name)
+    return d / name
+
+
+def _scores(root, students, notebook):
+    from nbgrader.api import Gradebook
+
+    out = {}
+    with Gradebook(f"sqlite:///{root / 'gradebook.db'}") as gb:
+        for s in students:
+            nb = gb.find_submission_notebook(notebook, "ps", s)
+            out[s] = {g.name: g.score for g in nb.grades}
+    return out
+
+
+def _by_label(report):
+    return {r.label: r.points for r in report.results}
+
+
+def _nbgrader_by_label(cells: dict):
+    labels = {}
+    for gid, score in cells.items():
+        kind, _, label = gid.partition("_")
+        if kind in ("check", "hidden"):
+            labels[label] = labels.get(label, 0.0) + float(score)
+    return labels
+
+
+def test_nbgrader_generate_and_autograde_in_a_course_folder(tmp_path, monkeypatch):
+    from nbgrader.apps import NbGraderAPI
+    from traitlets.config import Config
+
+    source = _small_03()
+    _course(tmp_path, {"ps.ipynb": source})
+    monkeypatch.chdir(tmp_path)
+    cfg = Config()
+    cfg.CourseDirectory.root = str(tmp_path)
+    cfg.CourseDirectory.course_id = "hkrl"
+    api = NbGraderAPI(config=cfg)
+    res = api.generate_assignment("ps", force=True, create=True)
+    assert res["success"], res["error"]
+    release = nbformat.read(tmp_path / "release" / "ps" / "ps.ipynb", as_version=4)
+    text = nbformat.writes(release)
+    assert "BEGIN SOLUTION" not in text and "show(" not in text.replace("import show", "")
+    assert "check_cases" not in text  # hidden tests are not in the student's version
+    right = {gid: None for gid in _solutions(source)}
+    for c in source.cells:  # the reference solutions, as a correct student would write them
+        gid = c.metadata.get("nbgrader", {}).get("grade_id", "")
+        if gid in right:
+            right[gid] = c.source
+    good = copy.deepcopy(release)
+    for c in good.cells:
+        gid = c.metadata.get("nbgrader", {}).get("grade_id", "")
+        if gid in right:
+            c.source = right[gid]
+    subs = {"good": good, "wrong": _fill(release, WRONG), "stub": release}
+    paths = {s: _submit(tmp_path, s, "ps.ipynb", nb) for s, nb in subs.items()}
+    for s in subs:
+        res = api.autograde("ps", s, force=True, create=True)
+        assert res["success"], res["error"]
+    scores = _scores(tmp_path, subs, "ps")
+    assert sum(scores["good"].values()) == 8, scores["good"]
+    assert sum(scores["stub"].values()) == 0, scores["stub"]
+    assert scores["wrong"]["check_11"] == 0 and scores["wrong"]["check_12"] == 2, scores["wrong"]
+    # hkrl-edu assignment grade gives the same points, equation by equation
+    for s, path in paths.items():
+        rep = grade(path, timeout=60, source=tmp_path / "source" / "ps")
+        assert _by_label(rep) == _nbgrader_by_label(scores[s]), (s, rep.table(), scores[s])
+
+
+@pytest.mark.slow
+def test_nbgrader_command_line_on_the_reference_notebooks(tmp_path):
+    names = ["01_continuous_rl.ipynb", "02_homeokinesis.ipynb", "03_pendulum.ipynb"]
+    _course(tmp_path, {n: nbformat.read(NOTEBOOKS / n, as_version=4) for n in names})
+    env = dict(os.environ, MPLBACKEND="Agg")
+    nbg = [sys.executable, "-m", "nbgrader"]
+
+    def run(*args):
+        subprocess.run(nbg + list(args), cwd=tmp_path, env=env, check=True,
+                       stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+
+    run("generate_assignment", "ps", "--force", "--create")
+    for n in names:
+        release = nbformat.read(tmp_path / "release" / "ps" / n, as_version=4)
+        for student in ("stub", "cheat"):
+            nb = release if student == "stub" else copy.deepcopy(release)
+            if student == "cheat":
+                for c in nb.cells:
+                    if c.metadata.get("nbgrader", {}).get("solution"):
+                        c.source = CHEAT_TOP + c.source.replace(
+                            "raise NotImplementedError()", "return 0.0")
+            _submit(tmp_path, student, n, nb)
+        d = tmp_path / "submitted" / "good" / "ps"
+        d.mkdir(parents=True, exist_ok=True)
+        shutil.copy(NOTEBOOKS / n, d / n)
+    run("autograde", "ps", "--force", "--create")
+    for n in names:
+        scores = _scores(tmp_path, ["good", "stub", "cheat"], n[:-6])
+        total = {s: sum(v.values()) for s, v in scores.items()}
+        labels = len(_nbgrader_by_label(scores["good"]))
+        assert total == {"good": 4 * labels, "stub": 0, "cheat": 0}, (n, scores)
+        for s in ("good", "stub", "cheat"):
+            rep = grade(tmp_path / "submitted" / s / "ps" / n, timeout=60, source=NOTEBOOKS)
+            assert _by_label(rep) == _nbgrader_by_label(scores[s]), (n, s, rep.table())
