@@ -1,16 +1,82 @@
 """Small numerical helpers shared by the package (not equations of the paper).
 
-:func:`wrap_angle` is re-exported by :mod:`hkrl_edu.pendulum` and :mod:`hkrl_edu.ngnet`, where
-users meet it.
+All are batch-first: they act on the last one or two axes and broadcast over the leading ones.
+
+* :func:`wrap_angle`, re-exported by :mod:`hkrl_edu.pendulum` and :mod:`hkrl_edu.ngnet`.
+* :func:`mv`, :func:`affine`, :func:`solve`, :func:`eye`: batched linear algebra.
+* :func:`clip`, :func:`sech2`: element-wise helpers of the homeokinetic equations.
+* :func:`rate`: the check of a learning rate, cheap on the hot path.
+
+Only numpy's public API is used (``tests/test_structure.py`` checks the package for private numpy
+imports).
 """
 
 from __future__ import annotations
 
+import functools
+import math
+
 import numpy as np
 
-__all__ = ["wrap_angle"]
+from hkrl_edu._validate import check_nonnegative
+
+__all__ = ["wrap_angle", "mv", "affine", "solve", "eye", "clip", "sech2", "rate"]
 
 
 def wrap_angle(theta):
     """Wrap an angle to [-pi, pi): ``(theta + pi) mod 2 pi - pi``, in float64.  Broadcasts."""
     return np.mod(np.asarray(theta, dtype=float) + np.pi, 2.0 * np.pi) - np.pi
+
+
+def mv(A, v):
+    """Matrix-vector product A v over leading batch axes: A (..., p, q), v (..., q) -> (..., p)."""
+    return (A @ v[..., None])[..., 0]
+
+
+def affine(M, v, b):
+    """M v + b over leading batch axes."""
+    return mv(M, v) + b
+
+
+def solve(A, b):
+    """Solve A y = b over leading batch axes: A (..., k, k), b (..., k) -> y (..., k).
+
+    For k = 1 (the pendulum) this is a division, which is much cheaper than a batched LU solve;
+    otherwise ``np.linalg.solve``, which raises ``LinAlgError`` for a singular system.
+    """
+    if A.shape[-1] == 1:
+        return b / A[..., 0, :]
+    return np.linalg.solve(A, b[..., None])[..., 0]
+
+
+@functools.lru_cache(maxsize=64)
+def eye(m, dtype):
+    """The m x m identity of ``dtype``, built once and shared (read-only)."""
+    out = np.eye(m, dtype=dtype)
+    out.setflags(write=False)
+    return out
+
+
+def clip(a, c):
+    """Element-wise clip of ``a`` to [-c, c] (np.minimum/np.maximum: cheaper than np.clip here)."""
+    return np.minimum(np.maximum(a, -c), c)
+
+
+def sech2(z):
+    """sech^2(z) = 1 / cosh^2(z) = 4 e / (1 + e)^2 with e = exp(-2 |z|), accurate to a few ulp.
+
+    ``1 - tanh(z)**2`` cancels: its relative error is about 1e-8 at |z| = 10 and 1e-5 at |z| = 14
+    (tanh^2 is within 1e-8 of 1 there); this form has no cancellation and does not overflow.
+    """
+    e = np.exp(-2.0 * np.abs(z))
+    return 4.0 * e / ((1.0 + e) * (1.0 + e))
+
+
+def rate(name, value):
+    """:func:`~hkrl_edu._validate.check_nonnegative` with a fast path for a finite Python float >= 0.
+
+    Returns the same value as ``check_nonnegative(name, value)`` and raises the same error.
+    """
+    if type(value) is float and 0.0 <= value < math.inf:
+        return value
+    return check_nonnegative(name, value)

@@ -27,7 +27,8 @@ import numpy as np
 from hkrl_edu._numerics import wrap_angle
 from hkrl_edu._streams import RowStreams
 from hkrl_edu.actor_critic import ActorCritic
-from hkrl_edu.homeokinesis import HomeokineticController, motor_command
+from hkrl_edu.hk_controller import HomeokineticController
+from hkrl_edu.homeokinesis import motor_command
 from hkrl_edu.ngnet import Grid
 from hkrl_edu.noise import ColouredNoise
 
@@ -107,7 +108,7 @@ class Learner:
     tau_n : float
         Correlation time of the coloured noise (``rl``).
     hk : dict
-        Keyword arguments of :class:`~hkrl_edu.homeokinesis.HomeokineticController` (``hk``).
+        Keyword arguments of :class:`~hkrl_edu.hk_controller.HomeokineticController` (``hk``).
     seeds : sequence of B seeds (int or SeedSequence), optional
         Row i's random stream is ``numpy.random.default_rng(seeds[i])``; default ``range(B)``.
     block : int, default 1000

@@ -20,8 +20,12 @@ label       function                           formula
 ==========  =================================  ==================================================
 
 :func:`response_chi_nu` computes the auxiliary vector chi = (R^T)^{-1} nu of the dC rule (R = C D)
-the way LpzRobots does, chi = (R R^T + lambda_R I)^{-1} G'^{-1} eta, nu = R^T chi.
-:class:`HomeokineticController` composes all of these into the on-line learner the agents use.
+the way LpzRobots does, chi = (R R^T + lambda_R I)^{-1} G'^{-1} eta, nu = R^T chi.  :func:`g` and
+:func:`g_prime` are the controller's activation tanh and its derivative.
+
+This module holds the equations only.  :class:`~hkrl_edu.hk_controller.HomeokineticController`
+(in :mod:`hkrl_edu.hk_controller`) composes them into the on-line learner the agents use, with the
+robust mode's safeguards (``ROBUST_*``); those names can still be imported from here.
 
 Shapes are batch-first: every function is written for one sample (x of shape (n,), C of shape
 (m, n), ...) and broadcasts over any leading batch axes, so that independent experiments run as one
@@ -36,32 +40,20 @@ older, at z_{t-1} = C x_{t-1} + C0.
 
 from __future__ import annotations
 
-import functools
-import math
-import warnings
-
 import numpy as np
 
-from hkrl_edu._validate import as_finite, check_int, check_nonnegative
+from hkrl_edu._numerics import affine, eye, mv, rate, solve
+from hkrl_edu._numerics import sech2 as _sech2
 from hkrl_edu.actor_critic import s  # s(x) = (2/pi) arctan(pi x / 2), registered as Eq. (s)
 from hkrl_edu.equations import equation
 
 __all__ = [
+    "EPS_C",
+    "EPS_D",
+    "LAMBDA_D",
     "G_PRIME_FLOOR",
-    "ROBUST_Z_CLIP",
-    "ROBUST_ETA_CLIP",
-    "ROBUST_NU_CLIP",
-    "ROBUST_C_CLIP",
-    "ROBUST_D_CLIP",
-    "ROBUST_C0_CLIP",
-    "ROBUST_D0_CLIP",
-    "ROBUST_LAMBDA_R",
-    "EXACT_C_BOUND",
-    "DivergenceError",
-    "DivergenceWarning",
     "g",
     "g_prime",
-    "g_prime_regularised",
     "motor_command",
     "probe",
     "model_prediction",
@@ -75,101 +67,19 @@ __all__ = [
     "response_chi_nu",
     "controller_update",
     "bias_update",
-    "HomeokineticController",
 ]
 
+#: Default controller rate eps_C of Eq. (dC), (dC0) (LpzRobots' default; the paper: 0.01 for the
+#: pendulum, 0.1 for the hexapod, which the experiment configs set).
+EPS_C = 0.1
+#: Default model rate eps_D of Eq. (dD) (not in the paper; LpzRobots' epsA).
+EPS_D = 0.1
+#: Default Tikhonov regularisation lambda_D of the pseudo-inverse of D in Eq. (9) (our choice).
+LAMBDA_D = 1e-6
 #: Lower bound applied to g'(z) wherever the code divides by it (both modes). With exact
 #: g' = 1 - tanh^2, |z| > ~19 gives g' = 0 in float64 and eta / g' would be inf; the floor keeps the
 #: update finite (it never acts for |z| < ~14).
 G_PRIME_FLOOR = 1e-12
-
-# The safeguards of ``mode="robust"`` (docs/derivation.md section 6 and deviation 10). Each is pinned
-# by a test in tests/test_safeguards.py that fails when its value or its sign changes.
-#: |z| clip inside the regularised g' (LpzRobots' g'(z, eta), InvertMotorSpace/NStep/SeMoX).
-ROBUST_Z_CLIP = 3.0
-#: |eta_lpz| clip inside the regularised g' (the same LpzRobots formula).
-ROBUST_ETA_CLIP = 1.0
-#: Element-wise clip of the shift nu before Delta C (InvertMotorNStep clips v to +-1; SeMoX +-3).
-ROBUST_NU_CLIP = 1.0
-#: Element-wise clip of Delta C (InvertMotorNStep/SeMoX: squashsize = 0.01).
-ROBUST_C_CLIP = 0.01
-#: Element-wise clip of Delta D (InvertMotorNStep/SeMoX clip Delta A to squashsize = 0.01).
-ROBUST_D_CLIP = 0.01
-#: Element-wise clip of Delta C0 (InvertMotorNStep/SeMoX clip Delta H to 10 * squashsize = 0.1).
-ROBUST_C0_CLIP = 0.1
-#: Element-wise clip of Delta D0 (InvertMotorSpace's 0.1 for B; InvertMotorNStep clips B at 0.01).
-ROBUST_D0_CLIP = 0.1
-#: Default lambda_R of (R R^T + lambda_R I)^{-1} (InvertMotorNStep/SeMoX; InvertMotorSpace has none).
-ROBUST_LAMBDA_R = 1e-3
-#: ``mode="exact"`` reports divergence when max|C| exceeds this bound or is not finite (the exact
-#: rule has no safeguard; with C of order one a C beyond 1e6 is a runaway, not learning).
-EXACT_C_BOUND = 1e6
-
-
-class DivergenceError(FloatingPointError):
-    """``mode="exact"`` diverged: C ran over :data:`EXACT_C_BOUND`, or the loop matrix is singular."""
-
-
-class DivergenceWarning(RuntimeWarning):
-    """``mode="exact"`` diverged (``on_divergence="warn"``): C ran over :data:`EXACT_C_BOUND`."""
-
-
-# --------------------------------------------------------------------------------------------------
-# small helpers (not equations)
-
-
-def _mv(A, v):
-    """Matrix-vector product A v over leading batch axes: A (..., p, q), v (..., q) -> (..., p)."""
-    return (A @ v[..., None])[..., 0]
-
-
-try:  # the LAPACK gesv gufunc behind np.linalg.solve, without its ~9 us of Python checks
-    from numpy.linalg import _umath_linalg
-
-    _GESV = _umath_linalg.solve
-except (ImportError, AttributeError):  # pragma: no cover - a numpy without it: use the public API
-    _GESV = None
-
-
-def _solve(A, b):
-    """Solve A y = b over leading batch axes: A (..., k, k), b (..., k) -> y (..., k).
-
-    For k = 1 (the pendulum) this is a division, which is much cheaper than a batched LU solve.
-    For float64 it calls the gufunc that ``np.linalg.solve`` calls (so the result is the same, bit
-    for bit); a singular system (non-finite result) is handed to ``np.linalg.solve``, which raises
-    its usual ``LinAlgError``.
-    """
-    if A.shape[-1] == 1:
-        return b / A[..., 0, :]
-    if _GESV is not None and A.dtype == np.float64 and b.dtype == np.float64:
-        with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
-            y = _GESV(A, b[..., None], signature="dd->d")[..., 0]
-        if np.isfinite(y).all():
-            return y
-    return np.linalg.solve(A, b[..., None])[..., 0]
-
-
-def _rate(name, value):
-    """:func:`check_nonnegative` with a fast path for the common case, a finite Python float >= 0.
-
-    Returns the same value as ``check_nonnegative(name, value)`` and raises the same error.
-    """
-    if type(value) is float and 0.0 <= value < math.inf:
-        return value
-    return check_nonnegative(name, value)
-
-
-@functools.lru_cache(maxsize=64)
-def _eye(m, dtype):
-    """The m x m identity of ``dtype``, built once and shared (read-only)."""
-    eye = np.eye(m, dtype=dtype)
-    eye.setflags(write=False)
-    return eye
-
-
-def _clip(a, c):
-    """Element-wise clip of ``a`` to [-c, c] (np.minimum/np.maximum: cheaper than np.clip here)."""
-    return np.minimum(np.maximum(a, -c), c)
 
 
 def g(z):
@@ -177,20 +87,11 @@ def g(z):
     return np.tanh(z)
 
 
-def _sech2(z):
-    """sech^2(z) = 1 / cosh^2(z) = 4 e / (1 + e)^2 with e = exp(-2 |z|), accurate to a few ulp.
-
-    ``1 - tanh(z)**2`` cancels: its relative error is about 1e-8 at |z| = 10 and 1e-5 at |z| = 14
-    (tanh^2 is within 1e-8 of 1 there); this form has no cancellation and does not overflow.
-    """
-    e = np.exp(-2.0 * np.abs(z))
-    return 4.0 * e / ((1.0 + e) * (1.0 + e))
-
-
 def g_prime(z):
     """Exact derivative g'(z) = 1 - tanh^2(z) = sech^2(z), floored at :data:`G_PRIME_FLOOR`.
 
-    Computed as sech^2 (:func:`_sech2`), which keeps full relative precision at large |z|.
+    Computed as sech^2 (:func:`hkrl_edu._numerics.sech2`), which keeps full relative precision at
+    large |z|.
 
     Parameters
     ----------
@@ -200,31 +101,8 @@ def g_prime(z):
     return np.maximum(_sech2(z), G_PRIME_FLOOR)
 
 
-def g_prime_regularised(z, eta_lpz):
-    """LpzRobots' regularised derivative g'(z, eta) = 1 - tanh^2(clip(z, +-3) + clip(eta, +-1)).
-
-    The derivative is taken at the shifted point z + eta (a mean-value-theorem estimate of
-    (g(z + eta) - g(z)) / eta), with both arguments clipped, then floored at :data:`G_PRIME_FLOOR`.
-    Computed as sech^2 (:func:`_sech2`).
-
-    Parameters
-    ----------
-    z : array (..., m)
-        Controller input z = C x + C0.
-    eta_lpz : array (..., m)
-        Motor error in LpzRobots' sign convention (actual minus predicted), i.e. minus the paper's eta.
-    """
-    # g'(z, eta) = sech^2(clip(z, +-3) + clip(eta, +-1)), floored
-    return np.maximum(_sech2(_clip(z, ROBUST_Z_CLIP) + _clip(eta_lpz, ROBUST_ETA_CLIP)), G_PRIME_FLOOR)
-
-
-def _affine(M, v, b):
-    """M v + b over leading batch axes."""
-    return _mv(M, v) + b
-
-
 # --------------------------------------------------------------------------------------------------
-# the equations of Section 3
+# the equations of Section 3, in the paper's order
 
 
 @equation("5", r"u_t = s\left(A(x_t; w^A) + \sigma K(x_t)\right)")
@@ -266,7 +144,7 @@ def probe(x, C, C0):
     K : array (..., m)
         The probe K(x_t), in [-1, 1].
     """
-    return g(_affine(C, x, C0))
+    return g(affine(C, x, C0))
 
 
 @equation("7", r"\hat{x}_{t+1} = M(u_t) = D u_t + D_0")
@@ -288,14 +166,14 @@ def model_prediction(u, D, D0):
     x_hat : array (..., n)
         Predicted next sensor vector.
     """
-    return _affine(D, u, D0)
+    return affine(D, u, D0)
 
 
 @equation(
     "dD",
     r"\Delta D = -\varepsilon_D\, \xi_{t+1} u_t^\top,\quad \Delta D_0 = -\varepsilon_{D_0}\, \xi_{t+1}",
 )
-def model_update(xi, u, eps_D=0.1, eps_D0=None):
+def model_update(xi, u, eps_D=EPS_D, eps_D0=None):
     """Eq. (dD): delta rule for the world model; NOT in the paper (taken from LpzRobots).
 
     Gradient descent on |xi|^2 / 2 with xi = x_hat - x = D u + D0 - x: dD = -eps_D xi u^T,
@@ -320,8 +198,8 @@ def model_update(xi, u, eps_D=0.1, eps_D0=None):
     dD0 : array (..., n)
         Increment of D0.
     """
-    eps_D = _rate("eps_D", eps_D)
-    eps_D0 = 0.2 * eps_D if eps_D0 is None else _rate("eps_D0", eps_D0)
+    eps_D = rate("eps_D", eps_D)
+    eps_D0 = 0.2 * eps_D if eps_D0 is None else rate("eps_D0", eps_D0)
     # dD = -eps_D xi u^T  (outer product over the last axes)
     dD = -eps_D * xi[..., :, None] * u[..., None, :]
     return dD, -eps_D0 * xi
@@ -361,7 +239,7 @@ def motor_error_residual(u, eta, xi, D, D0):
     "9",
     r"\eta_t = M'^{+}\xi_{t+1} = \left(D^\top D + \lambda_D I\right)^{-1} D^\top \xi_{t+1}",
 )
-def motor_error(xi, D, lambda_D=1e-6):
+def motor_error(xi, D, lambda_D=LAMBDA_D):
     """Eq. (9): the motor-space error eta = D^+ xi with a regularised pseudo-inverse of D.
 
     D^+ = (D^T D + lambda_D I)^{-1} D^T. The paper asks for "a regularised inverse" without saying
@@ -381,7 +259,7 @@ def motor_error(xi, D, lambda_D=1e-6):
     eta : array (..., m)
         Motor error eta_t.
     """
-    lambda_D = _rate("lambda_D", lambda_D)
+    lambda_D = rate("lambda_D", lambda_D)
     m = D.shape[-1]
     if m == 1:
         # one motor: eta = d^T xi / (d^T d + lambda_D), d the single column of D
@@ -390,7 +268,7 @@ def motor_error(xi, D, lambda_D=1e-6):
         return (d * xi).sum(axis=-1, keepdims=True) / ((d * d).sum(axis=-1, keepdims=True) + lambda_D)
     Dt = np.swapaxes(D, -1, -2)
     # (D^T D + lambda_D I) eta = D^T xi
-    return _solve(Dt @ D + lambda_D * _eye(m, D.dtype), _mv(Dt, xi))
+    return solve(Dt @ D + lambda_D * eye(m, D.dtype), mv(Dt, xi))
 
 
 @equation("J", r"J_t = G'_t C_t D_t,\quad G'_t = \operatorname{diag}\left(g'(z_t)\right)")
@@ -432,7 +310,7 @@ def shift(eta, J):
     nu : array (..., m)
         Shift nu_{t-1}.
     """
-    return _solve(J, eta)
+    return solve(J, eta)
 
 
 @equation("10", r"E_t = \eta_t^\top \left(J_t J_t^\top\right)^{-1} \eta_t")
@@ -452,7 +330,7 @@ def error_from_eta(eta, J):
         Error E_t >= 0.
     """
     JJt = J @ np.swapaxes(J, -1, -2)
-    return np.sum(eta * _solve(JJt, eta), axis=-1)
+    return np.sum(eta * solve(JJt, eta), axis=-1)
 
 
 @equation("E", r"E_t = \nu_{t-1}^\top \nu_{t-1}")
@@ -498,7 +376,7 @@ def response_chi_nu(eta, gp, R, lambda_R=0.0):
     chi : array (..., m)
     nu : array (..., m)
     """
-    lambda_R = _rate("lambda_R", lambda_R)
+    lambda_R = rate("lambda_R", lambda_R)
     m = R.shape[-1]
     if m == 1:
         # one motor, R a scalar r: chi = (eta / g') / (r^2 + lambda_R), nu = r chi
@@ -507,9 +385,9 @@ def response_chi_nu(eta, gp, R, lambda_R=0.0):
         return chi, r * chi
     Rt = np.swapaxes(R, -1, -2)
     # chi = (R R^T + lambda_R I)^{-1} G'^{-1} eta
-    chi = _solve(R @ Rt + lambda_R * _eye(m, R.dtype), eta / gp)
+    chi = solve(R @ Rt + lambda_R * eye(m, R.dtype), eta / gp)
     # nu = R^T chi
-    return chi, _mv(Rt, chi)
+    return chi, mv(Rt, chi)
 
 
 @equation(
@@ -518,7 +396,7 @@ def response_chi_nu(eta, gp, R, lambda_R=0.0):
     r" - 2\left(\chi_{t-1} \circ g_{t-2} \circ \left(g'_{t-2}\right)^{-1} \circ \eta_{t-1}\right)"
     r" x_{t-2}^\top",
 )
-def controller_update(chi, nu, eta, g, gp, x, D, eps_C=0.1):
+def controller_update(chi, nu, eta, g, gp, x, D, eps_C=EPS_C):
     """Eq. (dC): the controller update dC = eps_C [chi (D nu)^T - 2 (chi o g o g'^{-1} o eta) x^T].
 
     This is -(eps_C / 2) dE/dC of E = nu^T nu with eta, D and x held fixed (``docs/derivation.md``;
@@ -550,8 +428,8 @@ def controller_update(chi, nu, eta, g, gp, x, D, eps_C=0.1):
     dC : array (..., m, n)
         Increment of C.
     """
-    eps_C = _rate("eps_C", eps_C)
-    Dnu = _mv(D, nu)
+    eps_C = rate("eps_C", eps_C)
+    Dnu = mv(D, nu)
     # chi o g o g'^{-1} o eta
     w = chi * g * eta / gp
     # chi (D nu)^T - 2 w x^T
@@ -563,7 +441,7 @@ def controller_update(chi, nu, eta, g, gp, x, D, eps_C=0.1):
     r"\frac{1}{\varepsilon_C}\Delta C_{0} = "
     r"-2\left(\chi_{t-1} \circ g_{t-2} \circ \left(g'_{t-2}\right)^{-1} \circ \eta_{t-1}\right)",
 )
-def bias_update(chi, eta, g, gp, eps_C=0.1):
+def bias_update(chi, eta, g, gp, eps_C=EPS_C):
     """Eq. (dC0): the bias update dC0 = -2 eps_C (chi o g o g'^{-1} o eta) = -(eps_C / 2) dE/dC0.
 
     Parameters
@@ -584,508 +462,31 @@ def bias_update(chi, eta, g, gp, eps_C=0.1):
     dC0 : array (..., m)
         Increment of C0.
     """
-    eps_C = _rate("eps_C", eps_C)
+    eps_C = rate("eps_C", eps_C)
     return -2.0 * eps_C * (chi * g * eta / gp)
 
 
 # --------------------------------------------------------------------------------------------------
-# the on-line learner
+# names kept for code written before the controller moved to hk_controller.py
+
+#: The on-line controller's names, importable from here as before (``from hkrl_edu.homeokinesis
+#: import HomeokineticController`` in the notebooks and tests); they live in hk_controller.py.
+_MOVED_TO_HK_CONTROLLER = (
+    "HomeokineticController", "DivergenceError", "DivergenceWarning",
+    "EXACT_C_BOUND", "TIMINGS", "g_prime_regularised", "ROBUST_Z_CLIP", "ROBUST_ETA_CLIP",
+    "ROBUST_NU_CLIP", "ROBUST_C_CLIP", "ROBUST_D_CLIP", "ROBUST_C0_CLIP", "ROBUST_D0_CLIP",
+    "ROBUST_LAMBDA_R",
+)
 
 
-_STATE_KEYS = ("C", "C0", "D", "D0", "x_prev", "z_prev", "y_prev", "valid")
-#: The extra state of ``timing="paper"``: the history one step older (x_{t-1}, z_{t-1}) and its mask.
-_PAPER_STATE_KEYS = ("x_prev2", "z_prev2", "valid2")
-#: The two readings of the dC rule's time indices (``docs/derivation.md`` section 4).
-TIMINGS = ("lpz", "paper")
+def __getattr__(name):
+    """The names of :data:`_MOVED_TO_HK_CONTROLLER`, from :mod:`hkrl_edu.hk_controller` (PEP 562).
 
-
-class HomeokineticController:
-    """The homeokinetic probe K(x) = tanh(C x + C0) with its world model, learning on line.
-
-    Holds, per batch row, the controller (C, C0), the model (D, D0) and a one-step history (the
-    previous sensor vector x, controller input z = C x + C0 and probe y = tanh(z)); with
-    ``timing="paper"`` also the sensor vector and controller input one step older. Each call to
-    :meth:`step` first learns from the transition just completed, then returns the probe for the
-    current sensor vector.
-
-    Parameters
-    ----------
-    n : int >= 1
-        Number of sensors.
-    m : int >= 1
-        Number of motors.
-    batch_shape : tuple of int, default ()
-        Leading batch axes; each row learns independently.
-    eps_C : float >= 0, default 0.1
-        Controller learning rate (paper: 0.01 pendulum, 0.1 hexapod).
-    eps_D : float >= 0, default 0.1
-        Model learning rate (not in the paper); D0 learns at 0.2 * eps_D.
-    c_init : float, default 1.0
-        Initial C = c_init * I_{m x n} (not in the paper; LpzRobots' InvertMotorNStep default).
-    mode : {"robust", "exact"}, default "robust"
-        "exact": g' = 1 - tanh^2, lambda_R = 0, no clipping; the updates are exactly
-        -(eps / 2) times the gradients (used by the gradient tests; it can diverge on long runs).
-        "robust": LpzRobots' safeguards, g' = 1 - tanh^2(clip(z, +-3) + clip(eta_lpz, +-1)),
-        nu clipped to +-1, element-wise update clipping (C, D: +-0.01; C0, D0: +-0.1),
-        lambda_R = 1e-3.
-    model_input : {"u", "y"}, default "u"
-        What the model M is fed: "u" the executed command (Eq. 7; pass it as ``u_prev``), "y" the
-        previous probe K(x_prev) (the paper's Fig. 1 and its 2013 follow-up).
-    lambda_R : float >= 0 or None
-        Regularisation of R R^T; None means 0 ("exact") or 1e-3 ("robust").
-    lambda_D : float >= 0, default 1e-6
-        Regularisation of the pseudo-inverse of D (Eq. 9).
-    dtype : numpy float dtype, default float64
-    C_init : array (m, n) or batch_shape + (m, n), optional
-        Explicit initial C; overrides ``c_init``.
-    sensor_noise : float >= 0, default 0.0
-        Standard deviation of Gaussian noise added to every sensor channel in :meth:`step`
-        (needs ``rng`` there when > 0).
-    timing : {"lpz", "paper"}, default "lpz"
-        Time indices of the dC, dC0 rule (``docs/derivation.md`` section 4). The update made on
-        observing x_{t+1} always uses eta_t from xi_{t+1} = D m_t + D0 - x_{t+1}, R = C_t D_t and
-        the model update from the same xi. "lpz": g, g' and x at z_t = C x_t + C0, the step that
-        produced the command u_t (LpzRobots' InvertMotorNStep/SeMoX; the gradient of Section 3).
-        "paper": the paper's printed indices taken literally (eta_{t-1} with g_{t-2}, g'_{t-2},
-        x_{t-2}), i.e. g, g' and x at z_{t-1} = C x_{t-1} + C0, one step older than the step that
-        produced u_t. This needs a two-step history, so after construction or
-        :meth:`reset_history` the first *two* calls of :meth:`step` learn nothing (no C, C0, D or
-        D0 update) for the rows concerned.
-    on_divergence : {"warn", "raise"}, default "warn"
-        What ``mode="exact"`` does when an update takes max|C| over :data:`EXACT_C_BOUND` (or to a
-        non-finite value): "warn" issues one :class:`DivergenceWarning` naming the step and the
-        quantities and goes on; "raise" raises :class:`DivergenceError` before applying the update
-        (C, C0, D, D0 keep their last values). Either way a singular loop matrix R R^T raises
-        :class:`DivergenceError`. Robust mode never checks (its clipping bounds every update).
-
-    Attributes
-    ----------
-    C : array batch_shape + (m, n)
-    C0 : array batch_shape + (m,)
-    D : array batch_shape + (n, m)
-    D0 : array batch_shape + (n,)
-    last_E : array batch_shape
-        E = nu^T nu of the last update (NaN for rows that did not learn in the last step).
-    steps : int
-        Number of calls of :meth:`step` on this object (the step count in divergence messages;
-        informational, not part of :meth:`get_state`).
+    hk_controller.py imports this module (the controller composes the equations), so it cannot be
+    imported at the top of this one; it is imported on the first use of one of these names.
     """
+    if name in _MOVED_TO_HK_CONTROLLER:
+        from hkrl_edu import hk_controller
 
-    def __init__(self, n, m, batch_shape=(), *, eps_C=0.1, eps_D=0.1, c_init=1.0, mode="robust",
-                 model_input="u", lambda_R=None, lambda_D=1e-6, dtype=np.float64, C_init=None,
-                 sensor_noise=0.0, timing="lpz", on_divergence="warn"):
-        self.n = check_int("n", n, 1)
-        self.m = check_int("m", m, 1)
-        if isinstance(batch_shape, (int, np.integer)) and not isinstance(batch_shape, bool):
-            batch_shape = (batch_shape,)
-        try:
-            batch_shape = tuple(check_int("batch_shape entry", b, 1) for b in batch_shape)
-        except TypeError as exc:
-            raise ValueError(f"batch_shape must be a tuple of integers >= 1, got {batch_shape!r}") from exc
-        self.batch_shape = batch_shape
-        self.eps_C = check_nonnegative("eps_C", eps_C)
-        self.eps_D = check_nonnegative("eps_D", eps_D)
-        if mode not in ("robust", "exact"):
-            raise ValueError(f"mode must be 'robust' or 'exact', got {mode!r}")
-        self.mode = mode
-        if model_input not in ("u", "y"):
-            raise ValueError(f"model_input must be 'u' or 'y', got {model_input!r}")
-        self.model_input = model_input
-        if not isinstance(timing, str) or timing not in TIMINGS:
-            raise ValueError(f"timing must be 'lpz' or 'paper', got {timing!r}")
-        self.timing = timing
-        if not isinstance(on_divergence, str) or on_divergence not in ("warn", "raise"):
-            raise ValueError(f"on_divergence must be 'warn' or 'raise', got {on_divergence!r}")
-        self.on_divergence = on_divergence
-        self.steps = 0  # calls of step(), for the divergence messages of mode="exact"
-        self._divergence_warned = False
-        default_lambda_R = ROBUST_LAMBDA_R if mode == "robust" else 0.0
-        self.lambda_R = default_lambda_R if lambda_R is None else check_nonnegative("lambda_R", lambda_R)
-        if self.lambda_R == 0.0 and self.m > self.n:
-            raise ValueError(
-                f"lambda_R must be > 0 when m > n (R = C D has rank <= n = {self.n} < m = {self.m}), "
-                f"got {self.lambda_R!r}"
-            )
-        self.lambda_D = check_nonnegative("lambda_D", lambda_D)
-        self.sensor_noise = check_nonnegative("sensor_noise", sensor_noise)
-        dt = np.dtype(dtype)
-        if not np.issubdtype(dt, np.floating):
-            raise ValueError(f"dtype must be a floating-point dtype, got {dtype!r}")
-        self.dtype = dt
-        c = float(c_init)
-        if not np.isfinite(c):
-            raise ValueError(f"c_init must be a finite number, got {c_init!r}")
-        self.c_init = c
-
-        B, n, m = self.batch_shape, self.n, self.m
-        if C_init is None:
-            C = c * np.eye(m, n, dtype=dt)
-        else:
-            C = as_finite("C_init", C_init, dtype=dt, shape_tail=(m, n))
-        try:
-            self.C = np.array(np.broadcast_to(C, B + (m, n)), dtype=dt)
-        except ValueError as exc:
-            raise ValueError(
-                f"C_init must have shape {(m, n)} or {B + (m, n)}, got shape {C.shape}"
-            ) from exc
-        self.C0 = np.zeros(B + (m,), dtype=dt)
-        # D = I_{n x m} (ones on the main diagonal), D0 = 0: LpzRobots' initialisation
-        self.D = np.array(np.broadcast_to(np.eye(n, m, dtype=dt), B + (n, m)))
-        self.D0 = np.zeros(B + (n,), dtype=dt)
-        self.x_prev = np.zeros(B + (n,), dtype=dt)
-        self.z_prev = np.zeros(B + (m,), dtype=dt)
-        self.y_prev = np.zeros(B + (m,), dtype=dt)
-        self.valid = np.zeros(B, dtype=bool)
-        if timing == "paper":
-            # the history one step older: x_{t-1}, z_{t-1} (and whether it exists)
-            self.x_prev2 = np.zeros(B + (n,), dtype=dt)
-            self.z_prev2 = np.zeros(B + (m,), dtype=dt)
-            self.valid2 = np.zeros(B, dtype=bool)
-        self.last_E = np.full(B, np.nan, dtype=dt)
-
-    # ------------------------------------------------------------------------------------------
-    def __repr__(self):
-        return (f"HomeokineticController(n={self.n}, m={self.m}, batch_shape={self.batch_shape}, "
-                f"eps_C={self.eps_C}, eps_D={self.eps_D}, mode={self.mode!r}, "
-                f"model_input={self.model_input!r}, lambda_R={self.lambda_R}, "
-                f"lambda_D={self.lambda_D}, timing={self.timing!r})")
-
-    def _vector(self, name, value, k):
-        shape = self.batch_shape + (k,)
-        # fast path (the hot one): an ndarray of the right dtype and shape is returned as it is, as
-        # as_finite would return it, once it is checked to be finite; anything else goes the long way
-        if (type(value) is np.ndarray and value.dtype == self.dtype and value.shape == shape
-                and np.isfinite(value).all()):
-            return value
-        arr = as_finite(name, value, dtype=self.dtype)
-        if arr.shape != shape:
-            raise ValueError(f"{name} must have shape {self.batch_shape + (k,)}, got shape {arr.shape}")
-        return arr
-
-    def _mask(self, name, value):
-        """None for "all rows", else a boolean array of batch_shape."""
-        if isinstance(value, (bool, np.bool_)):
-            return None if value else np.zeros(self.batch_shape, dtype=bool)
-        arr = np.asarray(value)
-        if arr.dtype != bool or arr.shape != self.batch_shape:
-            raise ValueError(
-                f"{name} must be a bool or a boolean array of shape {self.batch_shape}, "
-                f"got {value!r}"
-            )
-        return arr
-
-    # ------------------------------------------------------------------------------------------
-    def step(self, x, u_prev=None, learn=True, rng=None, noise=None):
-        """Learn from the transition just completed, then return the probe K(x) for the new x.
-
-        Parameters
-        ----------
-        x : array batch_shape + (n,)
-            Current (already scaled) sensor vector x_{t+1}.
-        u_prev : array batch_shape + (m,), optional
-            The normalised command u_t actually executed at the previous step (Eq. 5). Required with
-            ``model_input="u"`` whenever a row has the history an update needs (one step; two
-            steps with ``timing="paper"``); ignored with ``model_input="y"``.
-        learn : bool or boolean array of batch_shape, default True
-            Rows with False skip all updates (C, C0, D, D0) this step; their history still advances.
-            With ``timing="paper"`` rows without a two-step history skip them too.
-        rng : numpy.random.Generator, optional
-            Source of the sensor noise; required when ``sensor_noise > 0`` and ``noise`` is None.
-        noise : array batch_shape + (n,), optional
-            Standard-normal draws to use for the sensor noise instead of ``rng`` (the learners pass
-            each row's own stream, :class:`hkrl_edu._streams.RowStreams`).
-
-        Returns
-        -------
-        K : array batch_shape + (m,)
-            The probe K(x_{t+1}) = tanh(C x_{t+1} + C0) (Eq. 6), computed with the updated C, C0.
-        """
-        self.steps += 1
-        x = self._vector("x", x, self.n)
-        x_owned = False  # True when x is an array of our own, not the caller's
-        if self.sensor_noise > 0.0:
-            x = self._noisy(x, rng, noise)
-            x_owned = True
-        mask = self._mask("learn", learn)
-        paper = self.timing == "paper"
-        # the history an update needs: one step ("lpz") or two steps ("paper")
-        hist = self.valid2 if paper else self.valid
-        if hist.any():
-            if self.model_input == "u":
-                if u_prev is None:
-                    raise ValueError(
-                        "u_prev must be given (the command executed at the previous step, shape "
-                        f"{self.batch_shape + (self.m,)}) when model_input='u' and a history exists"
-                    )
-                m_prev = self._vector("u_prev", u_prev, self.m)
-            else:
-                m_prev = self.y_prev
-            self.last_E = np.full(self.batch_shape, np.nan, dtype=self.dtype)
-            if mask is None:  # all rows with a history learn, and some have one
-                self._learn(x, m_prev, hist)
-            else:
-                active = hist & mask
-                if active.any():
-                    self._learn(x, m_prev, active)
-        if paper:
-            # shift the history: (x_t, z_t) becomes the older step (x_{t-1}, z_{t-1})
-            self.x_prev2 = self.x_prev
-            self.z_prev2 = self.z_prev
-            self.valid2 = self.valid
-        # Eq. (6) with the updated C, C0; z is kept for the next update's g, g'
-        K = probe(x, self.C, self.C0)
-        self.z_prev = _affine(self.C, x, self.C0)
-        self.x_prev = x if x_owned else x.copy()
-        self.y_prev = K.copy()
-        self.valid = np.ones(self.batch_shape, dtype=bool)
-        return K
-
-    def _noisy(self, x, rng, noise):
-        """x plus sensor_noise times N(0, 1) draws, from ``noise`` if given, else from ``rng``."""
-        if noise is None:
-            if not isinstance(rng, np.random.Generator):
-                raise ValueError(
-                    f"rng must be a numpy.random.Generator when sensor_noise > 0, got {rng!r}"
-                )
-            noise = rng.standard_normal(x.shape)
-        else:
-            noise = np.asarray(noise)
-            if noise.shape != x.shape:
-                raise ValueError(f"noise must have shape {x.shape}, got shape {noise.shape}")
-        return x + (self.sensor_noise * noise).astype(self.dtype, copy=False)
-
-    def begin_trial(self, x, rows, rng=None, noise=None):
-        """Start new trials in ``rows`` on the sensor vector ``x``; the other rows are untouched.
-
-        For the rows given this is :meth:`reset_history` followed by a :meth:`step` that learns
-        nothing (the new trial's first step becomes their history); the other rows keep their
-        parameters, history and ``last_E`` bit for bit, so that no row's state depends on another
-        row's trial boundary (shared/DESIGN.md, "Randomness and batches").
-
-        Parameters
-        ----------
-        x : array batch_shape + (n,)
-            Sensor vectors; only the rows in ``rows`` are read.
-        rows : boolean array of batch_shape
-            The rows whose trial starts.
-        rng, noise
-            As in :meth:`step` (sensor noise, for the rows given).
-
-        Returns
-        -------
-        K : array batch_shape + (m,)
-            The probe K(x) = tanh(C x + C0) (Eq. 6) in the rows given, zero elsewhere.
-        """
-        rows = self._mask("rows", rows)
-        rows = np.ones(self.batch_shape, dtype=bool) if rows is None else rows
-        x = self._vector("x", x, self.n)
-        if self.sensor_noise > 0.0:
-            x = self._noisy(x, rng, noise)
-        self.reset_history(rows)
-        K = probe(x, self.C, self.C0)
-        z = _affine(self.C, x, self.C0)
-        r = rows[..., None]
-        if self.timing == "paper":
-            self.x_prev2 = np.where(r, self.x_prev, self.x_prev2)
-            self.z_prev2 = np.where(r, self.z_prev, self.z_prev2)
-            self.valid2 = np.where(rows, self.valid, self.valid2)  # False in the rows given
-        self.x_prev = np.where(r, x, self.x_prev)
-        self.z_prev = np.where(r, z, self.z_prev)
-        self.y_prev = np.where(r, K, self.y_prev)
-        self.valid = self.valid | rows
-        self.last_E = np.where(rows, np.nan, self.last_E)
-        return np.where(r, K, 0.0)
-
-    def _learn(self, x, m_prev, active):
-        """One HK update from (x_prev, z_prev, m_prev) -> x for the rows in ``active``.
-
-        With ``timing="paper"`` g, g' and x are taken one step older, at (x_prev2, z_prev2).
-        """
-        robust = self.mode == "robust"
-        C, D = self.C, self.D
-        # xi_{t+1} = x_hat_{t+1} - x_{t+1}  (Eq. 7, paper sign)
-        xi = model_prediction(m_prev, D, self.D0) - x
-        eta = motor_error(xi, D, self.lambda_D)  # Eq. (9)
-        if self.timing == "paper":
-            # the printed indices: g_{t-2}, g'_{t-2}, x_{t-2} next to eta_{t-1}, i.e. one step older
-            z_g, x_g = self.z_prev2, self.x_prev2
-            g_t = g(z_g)  # g(z_{t-1}) = tanh(z_{t-1})
-        else:
-            z_g, x_g = self.z_prev, self.x_prev
-            g_t = self.y_prev  # g(z_t) = tanh(z_t)
-        if robust:
-            # LpzRobots' g'(z, eta) with eta in its sign: actual - predicted = -eta
-            gp = g_prime_regularised(z_g, -eta)
-        else:
-            gp = g_prime(z_g)
-        try:
-            chi, nu = response_chi_nu(eta, gp, C @ D, self.lambda_R)  # R = C D
-        except np.linalg.LinAlgError as exc:  # R R^T + lambda_R I singular (exact mode: lambda_R = 0)
-            if robust:
-                raise
-            raise DivergenceError(self._divergence_message(C, D, z_g, active, None)) from exc
-        E = error_from_shift(nu)  # Eq. (E)
-        all_active = active.all()
-        # every row learns: np.where(active, E, nan) would be a copy of E (same dtype)
-        self.last_E = E if all_active and isinstance(E, np.ndarray) else np.where(active, E, np.nan)
-        if robust:
-            nu = _clip(nu, ROBUST_NU_CLIP)
-        dC = controller_update(chi, nu, eta, g_t, gp, x_g, D, self.eps_C)
-        dC0 = bias_update(chi, eta, g_t, gp, self.eps_C)
-        dD, dD0 = model_update(xi, m_prev, self.eps_D)
-        if robust:
-            dC, dD = _clip(dC, ROBUST_C_CLIP), _clip(dD, ROBUST_D_CLIP)
-            dC0, dD0 = _clip(dC0, ROBUST_C0_CLIP), _clip(dD0, ROBUST_D0_CLIP)
-        if all_active:
-            C_new = C + dC
-            C0_new = self.C0 + dC0
-            D_new = D + dD
-            D0_new = self.D0 + dD0
-        else:
-            a = active[..., None]
-            C_new = np.where(a[..., None], C + dC, C)
-            C0_new = np.where(a, self.C0 + dC0, self.C0)
-            D_new = np.where(a[..., None], D + dD, D)
-            D0_new = np.where(a, self.D0 + dD0, self.D0)
-        # exact mode has no safeguard: report a runaway C (one max per step; NaN fails the test)
-        if not robust and not np.abs(C_new).max() <= EXACT_C_BOUND:
-            self._diverged(C, D, z_g, active, C_new)
-        self.C, self.C0, self.D, self.D0 = C_new, C0_new, D_new, D0_new
-
-    def _divergence_message(self, C, D, z, active, C_new):
-        """Name the step, the rows and the quantities of an exact-mode divergence (see _learn).
-
-        ``C_new`` is the C the update would give, or None when the solve for chi failed.
-        """
-        with np.errstate(all="ignore"):
-            try:
-                cond = np.linalg.cond(C @ D)  # batch_shape; inf for a singular R = C D
-            except np.linalg.LinAlgError:  # C or D not finite (an earlier divergence, warned)
-                cond = np.full(self.batch_shape, np.nan)
-            if C_new is None:
-                bad = ~(cond < 1e15)
-                head = (f"exact mode diverged at step {self.steps}: the loop matrix R R^T (R = C D) "
-                        "is singular, so chi = (R R^T)^-1 G'^-1 eta has no solution")
-            else:
-                row_max = np.abs(C_new).max(axis=(-2, -1))
-                bad = ~(row_max <= EXACT_C_BOUND)
-                c = np.abs(C_new).max()
-                size = f"{c:.3g} exceeds {EXACT_C_BOUND:.0e}" if np.isfinite(c) else f"{c} (not finite)"
-                head = f"exact mode diverged at step {self.steps}: max|C| = {size}"
-            bad = bad & active
-            if not bad.any():
-                bad = np.asarray(active)
-            where = ""
-            if self.batch_shape:
-                rows = [int(r[0]) if len(r) == 1 else tuple(int(i) for i in r)
-                        for r in np.argwhere(bad)]
-                where = f" in rows {rows}"
-            detail = (f"; before this update max|C| = {np.abs(C[bad]).max():.3g}, "
-                      f"cond(C D) = {np.max(cond[bad]):.3g}, max|z| = {np.abs(z[bad]).max():.3g}, "
-                      f"min g'(z) = {g_prime(z[bad]).min():.3g}")
-        return (head + where + detail + ". Delta C contains (R R^T)^-1 G'^-1 eta, which explodes "
-                "when R = C D is near-singular or tanh saturates (g'(z) near its floor "
-                f"{G_PRIME_FLOOR:g}); mode='exact' has no safeguard: use mode='robust' (update "
-                "clipping, lambda_R = 1e-3) or a smaller eps_C.")
-
-    def _diverged(self, C, D, z, active, C_new):
-        """Raise :class:`DivergenceError`, or warn once per controller (``on_divergence``)."""
-        if self.on_divergence == "raise":
-            raise DivergenceError(self._divergence_message(C, D, z, active, C_new))
-        if not self._divergence_warned:
-            self._divergence_warned = True
-            msg = self._divergence_message(C, D, z, active, C_new)
-            warnings.warn(msg, DivergenceWarning, stacklevel=4)
-
-    # ------------------------------------------------------------------------------------------
-    def reset_history(self, rows=None):
-        """Forget the history so that no update spans a trial boundary.
-
-        With ``timing="paper"`` the two-step history is cleared too, so the first two calls of
-        :meth:`step` after the reset learn nothing for these rows.
-
-        Parameters
-        ----------
-        rows : None, boolean array of batch_shape, or integer index array along the first batch axis
-            Rows to reset; None resets all.
-        """
-        paper = self.timing == "paper"
-        if rows is None:
-            self.valid = np.zeros(self.batch_shape, dtype=bool)
-            if paper:
-                self.valid2 = np.zeros(self.batch_shape, dtype=bool)
-            return
-        arr = np.asarray(rows)
-        if arr.dtype == bool:
-            if arr.shape != self.batch_shape:
-                raise ValueError(
-                    f"rows must be a boolean array of shape {self.batch_shape}, got shape {arr.shape}"
-                )
-            self.valid = self.valid & ~arr
-            if paper:
-                self.valid2 = self.valid2 & ~arr
-            return
-        if not np.issubdtype(arr.dtype, np.integer) or arr.ndim > 1 or not self.batch_shape:
-            raise ValueError(
-                f"rows must be None, a boolean mask of shape {self.batch_shape} or a 1-D integer "
-                f"index array along the first batch axis, got {rows!r}"
-            )
-        size = self.batch_shape[0]
-        if arr.size and (arr.min() < -size or arr.max() >= size):
-            raise ValueError(f"rows must be indices in [-{size}, {size - 1}], got {rows!r}")
-        valid = self.valid.copy()
-        valid[arr] = False
-        self.valid = valid
-        if paper:
-            valid2 = self.valid2.copy()
-            valid2[arr] = False
-            self.valid2 = valid2
-
-    def _state_keys(self):
-        return _STATE_KEYS + _PAPER_STATE_KEYS if self.timing == "paper" else _STATE_KEYS
-
-    def get_state(self):
-        """Everything needed to resume bit-for-bit: parameters, history and its validity mask.
-
-        Returns
-        -------
-        dict of str -> numpy.ndarray
-            Copies of C, C0, D, D0, x_prev, z_prev, y_prev and valid; with ``timing="paper"`` also
-            x_prev2, z_prev2 and valid2 (the history one step older).
-        """
-        return {k: np.array(getattr(self, k), copy=True) for k in self._state_keys()}
-
-    def set_state(self, state):
-        """Restore a state returned by :meth:`get_state` (copies the arrays).
-
-        Raises
-        ------
-        ValueError
-            If a key is missing or an array has the wrong shape or is not finite, or if the state
-            holds the two-step history of ``timing="paper"`` and this controller has
-            ``timing="lpz"``.
-        """
-        B, n, m = self.batch_shape, self.n, self.m
-        shapes = {"C": B + (m, n), "C0": B + (m,), "D": B + (n, m), "D0": B + (n,),
-                  "x_prev": B + (n,), "z_prev": B + (m,), "y_prev": B + (m,), "valid": B,
-                  "x_prev2": B + (n,), "z_prev2": B + (m,), "valid2": B}
-        keys = self._state_keys()
-        missing = [k for k in keys if k not in state]
-        if missing:
-            raise ValueError(f"state must contain the keys {list(keys)}, missing {missing}")
-        if self.timing != "paper":
-            extra = [k for k in _PAPER_STATE_KEYS if k in state]
-            if extra:
-                raise ValueError(f"state holds the keys {extra} of timing='paper', but this "
-                                 f"controller has timing={self.timing!r}")
-        new = {}
-        for k in keys:
-            if k in ("valid", "valid2"):
-                arr = np.array(state[k], dtype=bool, copy=True)
-            else:
-                arr = np.array(as_finite(f"state[{k!r}]", state[k], dtype=self.dtype), copy=True)
-            if arr.shape != shapes[k]:
-                raise ValueError(f"state[{k!r}] must have shape {shapes[k]}, got shape {arr.shape}")
-            new[k] = arr
-        for k, arr in new.items():
-            setattr(self, k, arr)
+        return getattr(hk_controller, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

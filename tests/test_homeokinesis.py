@@ -12,15 +12,15 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from hkrl_edu import hk_controller
 from hkrl_edu import homeokinesis as hk
+from hkrl_edu.hk_controller import HomeokineticController, g_prime_regularised
 from hkrl_edu.homeokinesis import (
-    HomeokineticController,
     bias_update,
     controller_update,
     error_from_eta,
     error_from_shift,
     g_prime,
-    g_prime_regularised,
     loop_jacobian,
     model_prediction,
     model_update,
@@ -504,7 +504,7 @@ def test_paper_timing_get_state_set_state_roundtrip_with_two_step_history():
     a.reset_history(np.array([1]))
     u = motor_command(0.0, a.step(xs[20], u_prev=u, rng=noise_rng), 1.0)  # row 1: one step only
     state = a.get_state()
-    assert set(state) == set(hk._STATE_KEYS + hk._PAPER_STATE_KEYS)
+    assert set(state) == set(hk_controller._STATE_KEYS + hk_controller._PAPER_STATE_KEYS)
     np.testing.assert_array_equal(state["valid2"], [True, False, True])
     np.testing.assert_array_equal(state["x_prev2"], a.x_prev2)
     np.testing.assert_array_equal(state["z_prev2"], a.z_prev2)
@@ -822,8 +822,8 @@ def test_robust_mode_stays_bounded_on_a_12_dim_linear_system():
 
 
 def test_solve_helper_equals_numpy_solve_and_raises_on_singular():
-    # the hot path calls LAPACK's gesv gufunc directly; it must be np.linalg.solve bit for bit
-    from hkrl_edu.homeokinesis import _solve
+    # the equations' batched solve is np.linalg.solve (public API), a division for k = 1
+    from hkrl_edu._numerics import solve as _solve
 
     rng = np.random.default_rng(5)
     A = rng.normal(size=(4, 12, 12)) + 4 * np.eye(12)
@@ -832,3 +832,17 @@ def test_solve_helper_equals_numpy_solve_and_raises_on_singular():
     np.testing.assert_allclose(np.einsum("bij,bj->bi", A, _solve(A, b)), b, atol=1e-12)
     with pytest.raises(np.linalg.LinAlgError):
         _solve(np.zeros((2, 3, 3)), np.ones((2, 3)))
+    A1, b1 = rng.normal(size=(5, 1, 1)), rng.normal(size=(5, 1))
+    assert np.array_equal(_solve(A1, b1), b1 / A1[..., 0, :])
+
+
+def test_controller_names_are_still_importable_from_homeokinesis():
+    """The controller moved to hk_controller.py; the old import path gives the same objects."""
+    from hkrl_edu.homeokinesis import DivergenceError
+    from hkrl_edu.homeokinesis import HomeokineticController as Old
+
+    assert Old is HomeokineticController and DivergenceError is hk_controller.DivergenceError
+    for name in hk._MOVED_TO_HK_CONTROLLER:
+        assert getattr(hk, name) is getattr(hk_controller, name), name
+    with pytest.raises(AttributeError, match="no_such_name"):
+        hk.no_such_name  # noqa: B018

@@ -217,11 +217,9 @@ def _machine() -> dict:
                     break
     except OSError:  # pragma: no cover - not Linux
         pass
-    try:
-        from numpy._core._multiarray_umath import __cpu_dispatch__, __cpu_features__
-
-        simd = [f for f in __cpu_dispatch__ if __cpu_features__.get(f)]
-    except ImportError:  # pragma: no cover - another numpy layout
+    try:  # numpy's public report of the SIMD extensions it found on this CPU (numpy >= 1.26)
+        simd = list(np.show_config(mode="dicts")["SIMD Extensions"]["found"])
+    except (TypeError, KeyError):  # pragma: no cover - an older numpy: not recorded
         simd = []
     return {"cpu": cpu, "numpy_simd": simd}
 
