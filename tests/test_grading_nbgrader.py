@@ -102,9 +102,12 @@ def _nbgrader_by_label(cells: dict):
 
 
 def test_nbgrader_generate_and_autograde_in_a_course_folder(tmp_path, monkeypatch):
+    import nbgrader.api
     from nbgrader.apps import NbGraderAPI
     from traitlets.config import Config
 
+    # a new gradebook asks a subprocess for alembic's head revision only to store it (3 s)
+    monkeypatch.setattr(nbgrader.api, "get_alembic_version", lambda: "97ff5dd1a5a0")
     source = _small_03()
     _course(tmp_path, {"ps.ipynb": source})
     monkeypatch.chdir(tmp_path)

@@ -97,21 +97,70 @@ def hidden_code(source: str) -> str:
     return textwrap.dedent("\n".join(buf)) + "\n" if buf else ""
 
 
-def read_notebook(path):
-    """nbformat v4 notebook; cells without an id get a deterministic one (nbformat would pick a
-    random one, which would make ``make``'s output differ from run to run)."""
-    import nbformat
+class Node(dict):
+    """A notebook, cell or metadata dict with attribute access (``nb.cells``, ``cell.source``),
+    like nbformat's NotebookNode; plain JSON is read and written here because importing nbformat
+    (its JSON-schema validator) takes over a second, for every command."""
 
-    raw = json.loads(Path(path).read_text(encoding="utf-8"))
-    had_id = [isinstance(c, dict) and "id" in c for c in raw.get("cells", [])]
-    nb = nbformat.reads(json.dumps(raw), as_version=4)
+    def __getattr__(self, name):
+        try:
+            return self[name]
+        except KeyError:
+            raise AttributeError(name) from None
+
+    def __setattr__(self, name, value):
+        self[name] = value
+
+
+def _node(obj):
+    if isinstance(obj, dict):
+        return Node((k, _node(v)) for k, v in obj.items())
+    if isinstance(obj, list):
+        return [_node(v) for v in obj]
+    return obj
+
+
+def read_notebook(path):
+    """A v4 notebook as :class:`Node` s, each cell's source one string.  Cells without an id get a
+    deterministic one (nbformat would pick a random one, which would make ``make``'s output
+    differ from run to run).
+
+    Raises
+    ------
+    ValueError
+        If the file is not JSON or not a v4 notebook.
+    """
+    nb = _node(json.loads(Path(path).read_text(encoding="utf-8")))
+    if not isinstance(nb, dict) or nb.get("nbformat") != 4 or not isinstance(nb.get("cells"), list):
+        raise ValueError(f"{Path(path).name} is not a version 4 notebook")
     for i, cell in enumerate(nb.cells):
-        if i >= len(had_id) or not had_id[i]:
-            text = f"{Path(path).name}:{i}:{cell.get('source', '')}"
+        if not isinstance(cell, dict) or "cell_type" not in cell:
+            raise ValueError(f"{Path(path).name}: cell {i} is not a notebook cell")
+        cell["source"] = _source(cell)
+        cell.setdefault("metadata", Node())
+        if "id" not in cell:
+            text = f"{Path(path).name}:{i}:{cell['source']}"
             cell["id"] = hashlib.sha1(text.encode()).hexdigest()[:12]
     if nb.get("nbformat_minor", 0) < 5:
         nb["nbformat_minor"] = 5
     return nb
+
+
+def write_notebook(nb, path) -> None:
+    """Write ``nb`` as nbformat does (sorted keys, indent 1, sources as lists of lines)."""
+    out = json.loads(json.dumps(nb))
+    for cell in out["cells"]:
+        cell["source"] = _lines(cell.get("source", ""))
+        for o in cell.get("outputs", []):
+            if isinstance(o.get("text"), str):
+                o["text"] = _lines(o["text"])
+    text = json.dumps(out, sort_keys=True, indent=1, ensure_ascii=False)
+    with open(path, "w", encoding="utf-8", newline="\n") as fh:
+        fh.write(text + "\n")
+
+
+def _lines(text):
+    return text.splitlines(keepends=True) if isinstance(text, str) else text
 
 
 def _source(cell) -> str:
@@ -254,8 +303,6 @@ def make_assignment(source_dir, out_dir, *, verbose: bool = True) -> list[Path]:
         If the source does not exist or holds no notebook, if ``out_dir`` is the source folder or
         inside it, or if a notebook's markers are unbalanced.
     """
-    import nbformat
-
     files, src_dir = _notebook_files(source_dir)
     out = Path(out_dir)
     if _is_within(out.resolve(), src_dir):
@@ -266,9 +313,7 @@ def make_assignment(source_dir, out_dir, *, verbose: bool = True) -> list[Path]:
     for path in files:
         nb, counts = _student_notebook(read_notebook(path), where=path.name)
         target = out / path.name
-        text = nbformat.writes(nb)
-        with open(target, "w", encoding="utf-8", newline="\n") as fh:
-            fh.write(text if text.endswith("\n") else text + "\n")
+        write_notebook(nb, target)
         written.append(target)
         if verbose:
             print(f"wrote {target}  ({counts['exercises']} exercises, {counts['solutions']} "
