@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from hkrl_edu._streams import row_seed
+from hkrl_edu.actor_critic import ActorCriticParams
 from hkrl_edu.agents import CONTROLLERS, Learner
 from hkrl_edu.experiments.runner import (
     _check_controllers,
@@ -34,6 +35,7 @@ from hkrl_edu.experiments.runner import (
     write_row_checkpoint,
 )
 from hkrl_edu.experiments.stats import fig4_test, occupancy_entropy, t_interval
+from hkrl_edu.hk_controller import HomeokineticParams
 from hkrl_edu.ngnet import Grid
 
 __all__ = ["HexapodConfig", "hexapod_job", "run_hexapod", "summarise_hexapod", "trial_seed",
@@ -55,7 +57,7 @@ class HexapodConfig:
     no_restart: bool = False       #: one continuous run: the robot is never reset between trials
     # -- task --
     trial_duration: float = 20.0   #: trial length (s), paper
-    physics_hz: int = 200          #: physics rate (Hz); 4 substeps per control step
+    physics_hz: int = 100          #: physics rate (Hz): LpzRobots' 10 ms step, 2 substeps per control step
     control_hz: int = 50           #: control and learning rate (Hz), dt = 0.02 s as for the pendulum
     # -- actor-critic --
     tau: float = 1.0               #: discount time constant (s)
@@ -100,13 +102,13 @@ class HexapodConfig:
         from hkrl_edu.hexapod import AXIS_LIMITS
 
         grid = Grid.hexapod(AXIS_LIMITS, self.n_grid, self.omega_max, self.width_factor)
-        ac = dict(dt=1.0 / self.control_hz, tau=self.tau, eta_A=self.eta_A, eta_C=self.eta_C,
-                  sigma0=self.sigma0, V0=self.V0, V1=self.V1, kappa=self.kappa)
-        hk = dict(eps_C=self.eps_C, eps_D=self.eps_D, c_init=self.c_init, mode=self.hk_mode,
-                  model_input=self.model_input, sensor_noise=self.hk_sensor_noise,
-                  timing=self.hk_timing)
-        if self.hk_mode == "robust":
-            hk["lambda_R"] = self.lambda_R
+        ac = ActorCriticParams(dt=1.0 / self.control_hz, tau=self.tau, eta_A=self.eta_A,
+                               eta_C=self.eta_C, sigma0=self.sigma0, V0=self.V0, V1=self.V1,
+                               kappa=self.kappa)
+        hk = HomeokineticParams(eps_C=self.eps_C, eps_D=self.eps_D, c_init=self.c_init,
+                                mode=self.hk_mode, model_input=self.model_input,
+                                lambda_R=self.lambda_R if self.hk_mode == "robust" else None,
+                                sensor_noise=self.hk_sensor_noise, timing=self.hk_timing)
         if seeds is None:
             seeds = [row_seed(self.seed, r, CONTROLLERS.index(controller)) for r in range(batch)]
         return Learner(controller, grid, HexapodSensors(AXIS_LIMITS), batch, ac=ac,
