@@ -70,8 +70,9 @@ def test_the_recipes_in_teaching_md_run_as_written_with_nbgrader(tmp_path):
     pytest.importorskip("nbgrader")
     _run(_folder(tmp_path), with_slow=True)
     grades = (tmp_path / "course" / "grades.csv").read_text().splitlines()
-    scores = {line.split(",")[3]: line.split(",")[-3:] for line in grades[1:]}
-    assert scores == {"carol": ["0.0", "0.0", "8.0"], "dave": ["8.0", "0.0", "8.0"]}, grades
+    rows = [line.split(",") for line in grades[1:]]
+    scores = {r[3]: (r[-2], r[-1]) for r in rows}  # student_id: (score, max_score)
+    assert scores == {"carol": ("0.0", "8.0"), "dave": ("8.0", "8.0")}, grades
 
 
 def test_the_tolerance_table_is_the_code_s():

@@ -312,7 +312,8 @@ def _combine(label: str, name: str, fams: list[FamilyResult]) -> CheckResult:
     elif not any(f.passed for f in fams) and len(failed_msgs) == 1:
         message = failed_msgs[0]
     else:
-        message = "\n".join(f"{f.family}: passed ({f.n_cases} cases)" if f.passed
+        message = "\n".join(f"{f.family}: passed ({f.n_cases} case{'s' * (f.n_cases != 1)})"
+                            if f.passed
                             else f"{f.family}: FAILED: {f.message}" for f in fams)
     return CheckResult(label, name, passed, points, max_points, message, n, fams)
 
@@ -408,6 +409,7 @@ def check(label: str, func, *, seed: int | None = None, n_cases: int | None = No
         The points of each family (one sample, batch, edge cases) and the first disagreement of
         each failing family, with a hint.
     """
+    __tracebackhide__ = True  # IPython and pytest show the message, not check's own frames
     res = _check(label, func, seed=seed, n_cases=n_cases, timeout=timeout)
     if raises and res.points <= 0:
         raise CheckFailed(res)
@@ -424,6 +426,7 @@ def check_cases(label: str, func, tests, *, points: float | None = None,
     test, what was expected and what came.  Worth :data:`~hkrl_edu.grading.policy.HIDDEN_POINTS`
     ``[label]`` unless ``points`` is given.
     """
+    __tracebackhide__ = True
     if label not in EQUATIONS:
         raise ValueError(f"label must be one of {list(EQUATIONS)}, got {label!r}")
     built = []

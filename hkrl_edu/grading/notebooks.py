@@ -324,11 +324,15 @@ def make_assignment(source_dir, out_dir, *, verbose: bool = True) -> list[Path]:
 
 def _warn_convention(nb, name: str) -> None:
     """Print a warning for exercise cells that do not follow the convention."""
+    by_label: dict[str, list[tuple[int, str]]] = {}
     for i, label, src in exercise_cells(nb):
+        by_label.setdefault(label, []).append((i, src))
+    for label, found in by_label.items():
+        i = found[0][0]
         if label not in EQUATIONS:
             print(f"  warning: {name}, cell {i}: Eq. ({label}) is not a registered label")
             continue
         fname = EQUATIONS[label].func.__name__
-        if not re.search(rf"^def {re.escape(fname)}\(", src, re.MULTILINE):
+        if not any(re.search(rf"^def {re.escape(fname)}\(", src, re.MULTILINE) for _, src in found):
             print(f"  warning: {name}, cell {i}: the Eq. ({label}) exercise does not define "
                   f"{fname}()")
