@@ -15,6 +15,8 @@ experiment) and holds their weights per batch row.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from hkrl_edu._validate import as_finite, check_nonnegative, check_positive
@@ -23,7 +25,7 @@ from hkrl_edu.ngnet import Grid, features, ngnet
 
 __all__ = [
     "s", "s_prime", "command", "actor_update", "td_error", "td_error_euler", "critic_update",
-    "probe_strength", "ActorCritic",
+    "probe_strength", "ActorCriticParams", "ActorCritic",
 ]
 
 
@@ -189,6 +191,43 @@ def probe_strength(V, sigma0: float, V0: float, V1: float):
     return sigma0 * np.minimum(np.maximum((V1 - np.asarray(V)) / (V1 - V0), 0.0), 1.0)
 
 
+@dataclass(frozen=True)
+class ActorCriticParams:
+    """The actor-critic's parameters, one line each: the single source of their defaults.
+
+    The defaults are Doya's (2000) pendulum values and the paper's probe schedule; the experiment
+    configs (:class:`~hkrl_edu.experiments.PendulumConfig`, ``HexapodConfig``) build one from their
+    fields.  Invalid values raise ``ValueError`` naming the field.
+    """
+
+    dt: float = 0.02  #: control time step (s), > 0 (the paper's 0.02)
+    tau: float = 1.0  #: discount time constant (s), > 0
+    eta_A: float = 5.0  #: actor rate, >= 0 (Doya's; the paper gives none)
+    eta_C: float = 1.0  #: critic rate, >= 0 (Doya's; the paper gives none)
+    sigma0: float = 0.5  #: maximal probe strength, >= 0 (paper)
+    V0: float = -1.0  #: value at which the probe is full (paper), < V1
+    V1: float = 1.0  #: value at which the probe vanishes (paper)
+    u_max: float = 1.0  #: command scale of Eq. (1), > 0; 1 gives the normalised command
+    kappa: float | None = None  #: eligibility-trace time constant (s), >= dt; None: TD(0), Eq. (12)
+
+    def __post_init__(self):
+        # frozen: validated values are written back through object.__setattr__
+        for name, check in (("dt", check_positive), ("tau", check_positive),
+                            ("eta_A", check_nonnegative), ("eta_C", check_nonnegative),
+                            ("sigma0", check_nonnegative)):
+            object.__setattr__(self, name, check(name, getattr(self, name)))
+        if not self.V0 < self.V1:
+            raise ValueError(f"V0 must be < V1, got V0={self.V0}, V1={self.V1}")
+        object.__setattr__(self, "V0", float(self.V0))
+        object.__setattr__(self, "V1", float(self.V1))
+        object.__setattr__(self, "u_max", check_positive("u_max", self.u_max))
+        if self.kappa is not None:
+            kappa = check_positive("kappa", self.kappa)
+            if kappa < self.dt:
+                raise ValueError(f"kappa must be >= dt={self.dt}, got {kappa}")
+            object.__setattr__(self, "kappa", kappa)
+
+
 class ActorCritic:
     """A batch of continuous actor-critic learners (Doya 2000) on NGnet features.
 
@@ -209,40 +248,25 @@ class ActorCritic:
         NGnet centres and widths (Eq. 2).
     batch_shape : tuple
         Number of independent learners, e.g. ``(50,)``.
-    dt : float, > 0
-        Control time step (s), 0.02 in the paper.
-    tau : float, > 0
-        Discount time constant (s), 1.0.
-    eta_A, eta_C : float, >= 0
-        Actor and critic rates (Doya's 5.0 and 1.0; the paper gives none).
-    sigma0, V0, V1 : float
-        The probe schedule (paper: 0.5, -1, 1).
-    u_max : float, > 0
-        Command scale of Eq. (1); 1 gives the normalised command.
-    kappa : float or None
-        Eligibility-trace time constant (s); ``None`` is Doya's TD(0) rule of Eq. (12).  Traces use
-        unit gain, ``e <- (1 - dt/kappa) e + (dt/kappa) grad`` (PENDULUM.md: Doya's literal gain
-        ``kappa`` cuts the effective rates tenfold).
+    dt, tau, eta_A, eta_C, sigma0, V0, V1, u_max, kappa
+        The fields of :class:`ActorCriticParams` (their defaults are there); kept as attributes
+        and together as ``params``.  :meth:`from_params` builds the learners from one.  Traces
+        (``kappa`` not None) use unit gain, ``e <- (1 - dt/kappa) e + (dt/kappa) grad``
+        (PENDULUM.md: Doya's literal gain ``kappa`` cuts the effective rates tenfold).
     """
 
-    def __init__(self, grid: Grid, batch_shape=(1,), *, dt=0.02, tau=1.0, eta_A=5.0, eta_C=1.0,
-                 sigma0=0.5, V0=-1.0, V1=1.0, u_max=1.0, kappa=None):
+    def __init__(self, grid: Grid, batch_shape=(1,), *, dt=ActorCriticParams.dt,
+                 tau=ActorCriticParams.tau, eta_A=ActorCriticParams.eta_A,
+                 eta_C=ActorCriticParams.eta_C, sigma0=ActorCriticParams.sigma0,
+                 V0=ActorCriticParams.V0, V1=ActorCriticParams.V1, u_max=ActorCriticParams.u_max,
+                 kappa=ActorCriticParams.kappa):
         self.grid = grid
         self.batch_shape = tuple(batch_shape)
-        self.dt = check_positive("dt", dt)
-        self.tau = check_positive("tau", tau)
-        self.eta_A = check_nonnegative("eta_A", eta_A)
-        self.eta_C = check_nonnegative("eta_C", eta_C)
-        self.sigma0 = check_nonnegative("sigma0", sigma0)
-        if not V0 < V1:
-            raise ValueError(f"V0 must be < V1, got V0={V0}, V1={V1}")
-        self.V0, self.V1 = float(V0), float(V1)
-        self.u_max = check_positive("u_max", u_max)
-        if kappa is not None:
-            kappa = check_positive("kappa", kappa)
-            if kappa < self.dt:
-                raise ValueError(f"kappa must be >= dt={self.dt}, got {kappa}")
-        self.kappa = kappa
+        self.params = ActorCriticParams(dt=dt, tau=tau, eta_A=eta_A, eta_C=eta_C, sigma0=sigma0,
+                                        V0=V0, V1=V1, u_max=u_max, kappa=kappa)
+        p = self.params
+        self.dt, self.tau, self.eta_A, self.eta_C = p.dt, p.tau, p.eta_A, p.eta_C
+        self.sigma0, self.V0, self.V1, self.u_max, self.kappa = p.sigma0, p.V0, p.V1, p.u_max, p.kappa
         fshape = self.batch_shape + tuple(grid.axes) + (grid.size,)
         self.w_A = np.zeros(fshape)
         self.w_V = np.zeros(fshape)
@@ -250,8 +274,15 @@ class ActorCritic:
         self.V_prev = np.zeros(self.batch_shape)
         self.p_prev = np.zeros(self.batch_shape + tuple(grid.axes))
         self.valid = np.zeros(self.batch_shape, dtype=bool)
-        self.e_V = np.zeros(fshape) if kappa else None
-        self.e_A = np.zeros(fshape) if kappa else None
+        self.e_V = np.zeros(fshape) if self.kappa else None
+        self.e_A = np.zeros(fshape) if self.kappa else None
+
+    @classmethod
+    def from_params(cls, grid: Grid, batch_shape, params: ActorCriticParams) -> ActorCritic:
+        """The learners of ``batch_shape`` on ``grid`` with the parameters ``params``."""
+        return cls(grid, batch_shape, dt=params.dt, tau=params.tau, eta_A=params.eta_A,
+                   eta_C=params.eta_C, sigma0=params.sigma0, V0=params.V0, V1=params.V1,
+                   u_max=params.u_max, kappa=params.kappa)
 
     # -- pieces ---------------------------------------------------------------------------------
     def features(self, x) -> np.ndarray:

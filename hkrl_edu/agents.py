@@ -26,11 +26,11 @@ import numpy as np
 
 from hkrl_edu._numerics import wrap_angle
 from hkrl_edu._streams import RowStreams
-from hkrl_edu.actor_critic import ActorCritic
-from hkrl_edu.hk_controller import HomeokineticController
+from hkrl_edu.actor_critic import ActorCritic, ActorCriticParams
+from hkrl_edu.hk_controller import HomeokineticController, HomeokineticParams
 from hkrl_edu.homeokinesis import motor_command
 from hkrl_edu.ngnet import Grid
-from hkrl_edu.noise import ColouredNoise
+from hkrl_edu.noise import TAU_N, ColouredNoise
 
 __all__ = ["CONTROLLERS", "Learner", "PendulumSensors", "HexapodSensors"]
 
@@ -102,13 +102,14 @@ class Learner:
         The task's sensor maps.
     batch : int
         Number of independent learners (experiments) B.
-    ac : dict
-        Keyword arguments of :class:`~hkrl_edu.actor_critic.ActorCritic` (dt, tau, eta_A, eta_C,
-        sigma0, V0, V1, kappa).
+    ac : ActorCriticParams, optional
+        The actor-critic's parameters (dt, tau, eta_A, eta_C, sigma0, V0, V1, u_max, kappa);
+        default ``ActorCriticParams()``.
     tau_n : float
-        Correlation time of the coloured noise (``rl``).
-    hk : dict
-        Keyword arguments of :class:`~hkrl_edu.hk_controller.HomeokineticController` (``hk``).
+        Correlation time of the coloured noise in s (``rl``); default
+        :data:`hkrl_edu.noise.TAU_N`.
+    hk : HomeokineticParams, optional
+        The homeokinetic controller's parameters (``hk``); default ``HomeokineticParams()``.
     seeds : sequence of B seeds (int or SeedSequence), optional
         Row i's random stream is ``numpy.random.default_rng(seeds[i])``; default ``range(B)``.
     block : int, default 1000
@@ -116,14 +117,15 @@ class Learner:
         :class:`~hkrl_edu._streams.RowStreams`).
     """
 
-    def __init__(self, controller: str, grid: Grid, sensors, batch: int, *, ac: dict | None = None,
-                 tau_n: float = 0.1, hk: dict | None = None, seeds=None, block: int = 1000):
+    def __init__(self, controller: str, grid: Grid, sensors, batch: int, *,
+                 ac: ActorCriticParams | None = None, tau_n: float = TAU_N,
+                 hk: HomeokineticParams | None = None, seeds=None, block: int = 1000):
         if controller not in CONTROLLERS:
             raise ValueError(f"controller must be one of {CONTROLLERS}, got {controller!r}")
         self.controller = controller
         self.sensors = sensors
         self.batch = int(batch)
-        self.ac = ActorCritic(grid, (self.batch,), **(ac or {}))
+        self.ac = ActorCritic.from_params(grid, (self.batch,), ac or ActorCriticParams())
         m = sensors.n_motors
         self.out_shape = (self.batch,) if m == 1 else (self.batch, m)
         if controller == "rl":
@@ -132,7 +134,8 @@ class Learner:
             size = m
         else:
             self.noise = None
-            self.hk = HomeokineticController(sensors.n_sensors, m, (self.batch,), **(hk or {}))
+            self.hk = HomeokineticController.from_params(sensors.n_sensors, m, (self.batch,),
+                                                         hk or HomeokineticParams())
             size = sensors.n_sensors if self.hk.sensor_noise > 0 else 0
         seeds = range(self.batch) if seeds is None else list(seeds)
         if len(seeds) != self.batch:

@@ -11,6 +11,7 @@ robust mode's safeguards (LpzRobots'), named ``ROBUST_*`` and cited in ``docs/de
 from __future__ import annotations
 
 import warnings
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -48,6 +49,7 @@ __all__ = [
     "DivergenceError",
     "DivergenceWarning",
     "g_prime_regularised",
+    "HomeokineticParams",
     "HomeokineticController",
 ]
 
@@ -110,6 +112,78 @@ TIMINGS = ("lpz", "paper")
 
 
 
+@dataclass(frozen=True)
+class HomeokineticParams:
+    """The homeokinetic controller's parameters, one line each: the single source of their defaults.
+
+    The experiment configs (:class:`~hkrl_edu.experiments.PendulumConfig`, ``HexapodConfig``) build
+    one from their fields; :meth:`HomeokineticController.from_params` builds the controller from it.
+    Invalid values raise ``ValueError`` naming the field.
+
+    Notes on the fields
+    -------------------
+    mode
+        "exact": g' = 1 - tanh^2, lambda_R = 0, no clipping; the updates are exactly -(eps / 2)
+        times the gradients (used by the gradient tests; it can diverge on long runs). "robust":
+        LpzRobots' safeguards, g' = 1 - tanh^2(clip(z, +-3) + clip(eta_lpz, +-1)), nu clipped to
+        +-1, element-wise update clipping (C, D: +-0.01; C0, D0: +-0.1), lambda_R = 1e-3 (the
+        ``ROBUST_*`` constants).
+    model_input
+        What the model M is fed: "u" the executed command (Eq. 7; the controller's ``step`` then
+        needs ``u_prev``), "y" the previous probe K(x_prev) (the paper's Fig. 1 and its 2013
+        follow-up).
+    timing
+        Time indices of the dC, dC0 rule (``docs/derivation.md`` section 4). The update made on
+        observing x_{t+1} always uses eta_t from xi_{t+1} = D m_t + D0 - x_{t+1}, R = C_t D_t and
+        the model update from the same xi. "lpz": g, g' and x at z_t = C x_t + C0, the step that
+        produced the command u_t (LpzRobots' InvertMotorNStep/SeMoX; the gradient of Section 3).
+        "paper": the paper's printed indices taken literally (eta_{t-1} with g_{t-2}, g'_{t-2},
+        x_{t-2}), i.e. g, g' and x at z_{t-1} = C x_{t-1} + C0, one step older than the step that
+        produced u_t. This needs a two-step history, so after construction or ``reset_history``
+        the first *two* calls of ``step`` learn nothing (no C, C0, D or D0 update) for the rows
+        concerned.
+    on_divergence
+        What ``mode="exact"`` does when an update takes max|C| over :data:`EXACT_C_BOUND` (or to a
+        non-finite value): "warn" issues one :class:`DivergenceWarning` naming the step and the
+        quantities and goes on; "raise" raises :class:`DivergenceError` before applying the update
+        (C, C0, D, D0 keep their last values). Either way a singular loop matrix R R^T raises
+        :class:`DivergenceError`. Robust mode never checks (its clipping bounds every update).
+    """
+
+    eps_C: float = EPS_C  #: controller rate, >= 0 (paper: 0.01 pendulum, 0.1 hexapod)
+    eps_D: float = EPS_D  #: model rate, >= 0 (not in the paper); D0 learns at 0.2 eps_D
+    c_init: float = 1.0  #: initial C = c_init I_{m x n} (LpzRobots' InvertMotorNStep default)
+    mode: str = "robust"  #: "robust" (LpzRobots' safeguards) or "exact" (see the notes)
+    model_input: str = "u"  #: "u" (the executed command, Eq. 7) or "y" (the probe, Fig. 1)
+    lambda_R: float | None = None  #: regularisation of R R^T, >= 0; None: 0 exact, 1e-3 robust
+    lambda_D: float = LAMBDA_D  #: regularisation of the pseudo-inverse of D (Eq. 9), >= 0
+    sensor_noise: float = 0.0  #: std of Gaussian noise added to every sensor in step(), >= 0
+    timing: str = "lpz"  #: the dC rule's time indices, "lpz" or "paper" (see the notes)
+    on_divergence: str = "warn"  #: exact mode's runaway C: "warn" or "raise" (see the notes)
+
+    def __post_init__(self):
+        # frozen: validated values are written back through object.__setattr__
+        for name in ("eps_C", "eps_D", "lambda_D", "sensor_noise"):
+            object.__setattr__(self, name, check_nonnegative(name, getattr(self, name)))
+        if self.lambda_R is not None:
+            object.__setattr__(self, "lambda_R", check_nonnegative("lambda_R", self.lambda_R))
+        if self.mode not in ("robust", "exact"):
+            raise ValueError(f"mode must be 'robust' or 'exact', got {self.mode!r}")
+        if self.model_input not in ("u", "y"):
+            raise ValueError(f"model_input must be 'u' or 'y', got {self.model_input!r}")
+        if not isinstance(self.timing, str) or self.timing not in TIMINGS:
+            raise ValueError(f"timing must be 'lpz' or 'paper', got {self.timing!r}")
+        if not isinstance(self.on_divergence, str) or self.on_divergence not in ("warn", "raise"):
+            raise ValueError(f"on_divergence must be 'warn' or 'raise', got {self.on_divergence!r}")
+        c = float(self.c_init)
+        if not np.isfinite(c):
+            raise ValueError(f"c_init must be a finite number, got {self.c_init!r}")
+        object.__setattr__(self, "c_init", c)
+
+
+_P = HomeokineticParams  # the defaults of the controller's keywords are the dataclass's
+
+
 class HomeokineticController:
     """The homeokinetic probe K(x) = tanh(C x + C0) with its world model, learning on line.
 
@@ -127,47 +201,13 @@ class HomeokineticController:
         Number of motors.
     batch_shape : tuple of int, default ()
         Leading batch axes; each row learns independently.
-    eps_C : float >= 0, default 0.1
-        Controller learning rate (paper: 0.01 pendulum, 0.1 hexapod).
-    eps_D : float >= 0, default 0.1
-        Model learning rate (not in the paper); D0 learns at 0.2 * eps_D.
-    c_init : float, default 1.0
-        Initial C = c_init * I_{m x n} (not in the paper; LpzRobots' InvertMotorNStep default).
-    mode : {"robust", "exact"}, default "robust"
-        "exact": g' = 1 - tanh^2, lambda_R = 0, no clipping; the updates are exactly
-        -(eps / 2) times the gradients (used by the gradient tests; it can diverge on long runs).
-        "robust": LpzRobots' safeguards, g' = 1 - tanh^2(clip(z, +-3) + clip(eta_lpz, +-1)),
-        nu clipped to +-1, element-wise update clipping (C, D: +-0.01; C0, D0: +-0.1),
-        lambda_R = 1e-3.
-    model_input : {"u", "y"}, default "u"
-        What the model M is fed: "u" the executed command (Eq. 7; pass it as ``u_prev``), "y" the
-        previous probe K(x_prev) (the paper's Fig. 1 and its 2013 follow-up).
-    lambda_R : float >= 0 or None
-        Regularisation of R R^T; None means 0 ("exact") or 1e-3 ("robust").
-    lambda_D : float >= 0, default 1e-6
-        Regularisation of the pseudo-inverse of D (Eq. 9).
+    eps_C, eps_D, c_init, mode, model_input, lambda_R, lambda_D, sensor_noise, timing, on_divergence
+        The fields of :class:`HomeokineticParams`, which documents them and holds their defaults;
+        kept together as ``params`` (and each as an attribute, ``lambda_R`` resolved).
+        :meth:`from_params` builds the controller from one.
     dtype : numpy float dtype, default float64
     C_init : array (m, n) or batch_shape + (m, n), optional
         Explicit initial C; overrides ``c_init``.
-    sensor_noise : float >= 0, default 0.0
-        Standard deviation of Gaussian noise added to every sensor channel in :meth:`step`
-        (needs ``rng`` there when > 0).
-    timing : {"lpz", "paper"}, default "lpz"
-        Time indices of the dC, dC0 rule (``docs/derivation.md`` section 4). The update made on
-        observing x_{t+1} always uses eta_t from xi_{t+1} = D m_t + D0 - x_{t+1}, R = C_t D_t and
-        the model update from the same xi. "lpz": g, g' and x at z_t = C x_t + C0, the step that
-        produced the command u_t (LpzRobots' InvertMotorNStep/SeMoX; the gradient of Section 3).
-        "paper": the paper's printed indices taken literally (eta_{t-1} with g_{t-2}, g'_{t-2},
-        x_{t-2}), i.e. g, g' and x at z_{t-1} = C x_{t-1} + C0, one step older than the step that
-        produced u_t. This needs a two-step history, so after construction or
-        :meth:`reset_history` the first *two* calls of :meth:`step` learn nothing (no C, C0, D or
-        D0 update) for the rows concerned.
-    on_divergence : {"warn", "raise"}, default "warn"
-        What ``mode="exact"`` does when an update takes max|C| over :data:`EXACT_C_BOUND` (or to a
-        non-finite value): "warn" issues one :class:`DivergenceWarning` naming the step and the
-        quantities and goes on; "raise" raises :class:`DivergenceError` before applying the update
-        (C, C0, D, D0 keep their last values). Either way a singular loop matrix R R^T raises
-        :class:`DivergenceError`. Robust mode never checks (its clipping bounds every update).
 
     Attributes
     ----------
@@ -182,9 +222,10 @@ class HomeokineticController:
         informational, not part of :meth:`get_state`).
     """
 
-    def __init__(self, n, m, batch_shape=(), *, eps_C=EPS_C, eps_D=EPS_D, c_init=1.0, mode="robust",
-                 model_input="u", lambda_R=None, lambda_D=LAMBDA_D, dtype=np.float64, C_init=None,
-                 sensor_noise=0.0, timing="lpz", on_divergence="warn"):
+    def __init__(self, n, m, batch_shape=(), *, eps_C=_P.eps_C, eps_D=_P.eps_D, c_init=_P.c_init,
+                 mode=_P.mode, model_input=_P.model_input, lambda_R=_P.lambda_R,
+                 lambda_D=_P.lambda_D, dtype=np.float64, C_init=None,
+                 sensor_noise=_P.sensor_noise, timing=_P.timing, on_divergence=_P.on_divergence):
         self.n = check_int("n", n, 1)
         self.m = check_int("m", m, 1)
         if isinstance(batch_shape, (int, np.integer)) and not isinstance(batch_shape, bool):
@@ -194,43 +235,30 @@ class HomeokineticController:
         except TypeError as exc:
             raise ValueError(f"batch_shape must be a tuple of integers >= 1, got {batch_shape!r}") from exc
         self.batch_shape = batch_shape
-        self.eps_C = check_nonnegative("eps_C", eps_C)
-        self.eps_D = check_nonnegative("eps_D", eps_D)
-        if mode not in ("robust", "exact"):
-            raise ValueError(f"mode must be 'robust' or 'exact', got {mode!r}")
-        self.mode = mode
-        if model_input not in ("u", "y"):
-            raise ValueError(f"model_input must be 'u' or 'y', got {model_input!r}")
-        self.model_input = model_input
-        if not isinstance(timing, str) or timing not in TIMINGS:
-            raise ValueError(f"timing must be 'lpz' or 'paper', got {timing!r}")
-        self.timing = timing
-        if not isinstance(on_divergence, str) or on_divergence not in ("warn", "raise"):
-            raise ValueError(f"on_divergence must be 'warn' or 'raise', got {on_divergence!r}")
-        self.on_divergence = on_divergence
-        self.steps = 0  # calls of step(), for the divergence messages of mode="exact"
-        self._divergence_warned = False
-        default_lambda_R = ROBUST_LAMBDA_R if mode == "robust" else 0.0
-        self.lambda_R = default_lambda_R if lambda_R is None else check_nonnegative("lambda_R", lambda_R)
+        p = self.params = HomeokineticParams(
+            eps_C=eps_C, eps_D=eps_D, c_init=c_init, mode=mode, model_input=model_input,
+            lambda_R=lambda_R, lambda_D=lambda_D, sensor_noise=sensor_noise, timing=timing,
+            on_divergence=on_divergence)
+        self.eps_C, self.eps_D, self.c_init = p.eps_C, p.eps_D, p.c_init
+        self.mode, self.model_input, self.timing = p.mode, p.model_input, p.timing
+        self.lambda_D, self.sensor_noise, self.on_divergence = p.lambda_D, p.sensor_noise, p.on_divergence
+        default_lambda_R = ROBUST_LAMBDA_R if p.mode == "robust" else 0.0
+        self.lambda_R = default_lambda_R if p.lambda_R is None else p.lambda_R
         if self.lambda_R == 0.0 and self.m > self.n:
             raise ValueError(
                 f"lambda_R must be > 0 when m > n (R = C D has rank <= n = {self.n} < m = {self.m}), "
                 f"got {self.lambda_R!r}"
             )
-        self.lambda_D = check_nonnegative("lambda_D", lambda_D)
-        self.sensor_noise = check_nonnegative("sensor_noise", sensor_noise)
         dt = np.dtype(dtype)
         if not np.issubdtype(dt, np.floating):
             raise ValueError(f"dtype must be a floating-point dtype, got {dtype!r}")
         self.dtype = dt
-        c = float(c_init)
-        if not np.isfinite(c):
-            raise ValueError(f"c_init must be a finite number, got {c_init!r}")
-        self.c_init = c
+        self.steps = 0  # calls of step(), for the divergence messages of mode="exact"
+        self._divergence_warned = False
 
         B, n, m = self.batch_shape, self.n, self.m
         if C_init is None:
-            C = c * np.eye(m, n, dtype=dt)
+            C = self.c_init * np.eye(m, n, dtype=dt)
         else:
             C = as_finite("C_init", C_init, dtype=dt, shape_tail=(m, n))
         try:
@@ -247,13 +275,12 @@ class HomeokineticController:
         self.z_prev = np.zeros(B + (m,), dtype=dt)
         self.y_prev = np.zeros(B + (m,), dtype=dt)
         self.valid = np.zeros(B, dtype=bool)
-        if timing == "paper":
+        if self.timing == "paper":
             # the history one step older: x_{t-1}, z_{t-1} (and whether it exists)
             self.x_prev2 = np.zeros(B + (n,), dtype=dt)
             self.z_prev2 = np.zeros(B + (m,), dtype=dt)
             self.valid2 = np.zeros(B, dtype=bool)
         self.last_E = np.full(B, np.nan, dtype=dt)
-
 
     def _learn(self, x, m_prev, active):
         """One homeokinetic update on observing x = x_{t+1}, in the rows ``active``.
@@ -321,6 +348,16 @@ class HomeokineticController:
         a = active[..., None]
         return (np.where(a[..., None], self.C + dC, self.C), np.where(a, self.C0 + dC0, self.C0),
                 np.where(a[..., None], self.D + dD, self.D), np.where(a, self.D0 + dD0, self.D0))
+
+    @classmethod
+    def from_params(cls, n, m, batch_shape=(), params: HomeokineticParams = HomeokineticParams(), *,
+                    dtype=np.float64, C_init=None) -> HomeokineticController:
+        """The controller of ``n`` sensors and ``m`` motors over ``batch_shape`` with ``params``."""
+        return cls(n, m, batch_shape, eps_C=params.eps_C, eps_D=params.eps_D, c_init=params.c_init,
+                   mode=params.mode, model_input=params.model_input, lambda_R=params.lambda_R,
+                   lambda_D=params.lambda_D, dtype=dtype, C_init=C_init,
+                   sensor_noise=params.sensor_noise, timing=params.timing,
+                   on_divergence=params.on_divergence)
 
     # ------------------------------------------------------------------------------------------
     def step(self, x, u_prev=None, learn=True, rng=None, noise=None):

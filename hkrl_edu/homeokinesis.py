@@ -472,7 +472,7 @@ def bias_update(chi, eta, g, gp, eps_C=EPS_C):
 #: The on-line controller's names, importable from here as before (``from hkrl_edu.homeokinesis
 #: import HomeokineticController`` in the notebooks and tests); they live in hk_controller.py.
 _MOVED_TO_HK_CONTROLLER = (
-    "HomeokineticController", "DivergenceError", "DivergenceWarning",
+    "HomeokineticController", "HomeokineticParams", "DivergenceError", "DivergenceWarning",
     "EXACT_C_BOUND", "TIMINGS", "g_prime_regularised", "ROBUST_Z_CLIP", "ROBUST_ETA_CLIP",
     "ROBUST_NU_CLIP", "ROBUST_C_CLIP", "ROBUST_D_CLIP", "ROBUST_C0_CLIP", "ROBUST_D0_CLIP",
     "ROBUST_LAMBDA_R",

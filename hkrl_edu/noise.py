@@ -21,12 +21,15 @@ import numpy as np
 from hkrl_edu._validate import as_finite, check_positive
 from hkrl_edu.equations import equation
 
-__all__ = ["coloured_noise_step", "ColouredNoise"]
+__all__ = ["TAU_N", "coloured_noise_step", "ColouredNoise"]
+
+#: Correlation time of the probing noise in s: the paper's "correlation length of 0.1".
+TAU_N = 0.1
 
 
 @equation("noise", r"n_{t+\Delta t} = e^{-\Delta t/\tau_n} n_t + \sqrt{1 - e^{-2\Delta t/\tau_n}}\,"
                    r"N_t,\quad N_t \sim \mathcal{N}(0, 1)")
-def coloured_noise_step(n, N, dt: float, tau_n: float = 0.1):
+def coloured_noise_step(n, N, dt: float, tau_n: float = TAU_N):
     r"""Eq. (noise): one exact Ornstein-Uhlenbeck step of the coloured probing noise.
 
     :math:`n_{t+\Delta t} = a n_t + \sqrt{1 - a^2} N_t` with :math:`a = e^{-\Delta t/\tau_n}`.
@@ -68,7 +71,7 @@ class ColouredNoise:
     The value is drawn from the stationary law N(0, 1) on :meth:`reset` (every trial start).
     """
 
-    def __init__(self, shape, dt: float = 0.02, tau_n: float = 0.1):
+    def __init__(self, shape, dt: float = 0.02, tau_n: float = TAU_N):
         self.shape = tuple(np.atleast_1d(shape).astype(int)) if np.ndim(shape) else (int(shape),)
         self.dt = check_positive("dt", dt)
         self.tau_n = check_positive("tau_n", tau_n)

@@ -306,3 +306,32 @@ def test_critic_update_is_linear_in_delta(d1, d2):
     np.testing.assert_allclose(critic_update(d1 + d2, g, 1.0, 0.02),
                                critic_update(d1, g, 1.0, 0.02) + critic_update(d2, g, 1.0, 0.02),
                                atol=1e-12)
+
+
+def test_actor_critic_params_are_the_one_source_of_defaults():
+    """ActorCritic's keyword defaults are ActorCriticParams' fields; from_params gives the same."""
+    import dataclasses
+    import inspect
+
+    from hkrl_edu.actor_critic import ActorCriticParams
+
+    sig = inspect.signature(ActorCritic)
+    for f in dataclasses.fields(ActorCriticParams):
+        assert sig.parameters[f.name].default == f.default, f.name
+    p = ActorCriticParams(eta_A=2.0, kappa=0.1)
+    a = ActorCritic.from_params(Grid.pendulum(), (2,), p)
+    assert a.params == p and a.eta_A == 2.0 and a.kappa == 0.1 and a.e_V is not None
+    assert ActorCritic(Grid.pendulum(), (2,)).params == ActorCriticParams()
+    for kw, name in [({"dt": 0.0}, "dt"), ({"eta_C": -1.0}, "eta_C"), ({"V0": 1.0}, "V0"),
+                     ({"kappa": 0.001}, "kappa")]:
+        with pytest.raises(ValueError, match=name):
+            ActorCriticParams(**kw)
+
+
+def test_coloured_noise_default_correlation_time_is_tau_n():
+    import inspect
+
+    from hkrl_edu.noise import TAU_N, coloured_noise_step
+
+    assert ColouredNoise((2,)).tau_n == TAU_N == 0.1
+    assert inspect.signature(coloured_noise_step).parameters["tau_n"].default == TAU_N

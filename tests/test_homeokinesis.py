@@ -846,3 +846,42 @@ def test_controller_names_are_still_importable_from_homeokinesis():
         assert getattr(hk, name) is getattr(hk_controller, name), name
     with pytest.raises(AttributeError, match="no_such_name"):
         hk.no_such_name  # noqa: B018
+
+
+def test_homeokinetic_params_are_the_one_source_of_defaults():
+    """The controller's keyword defaults are HomeokineticParams' fields, and the equations' rate
+    defaults are the same constants."""
+    import dataclasses
+    import inspect
+
+    from hkrl_edu.hk_controller import HomeokineticParams
+
+    sig = inspect.signature(HomeokineticController)
+    for f in dataclasses.fields(HomeokineticParams):
+        assert sig.parameters[f.name].default == f.default, f.name
+    d = HomeokineticParams()
+    for func, name, value in [(controller_update, "eps_C", d.eps_C), (bias_update, "eps_C", d.eps_C),
+                              (model_update, "eps_D", d.eps_D), (motor_error, "lambda_D", d.lambda_D)]:
+        assert inspect.signature(func).parameters[name].default == value, (func.__name__, name)
+    p = HomeokineticParams(eps_C=0.03, mode="exact", timing="paper", sensor_noise=0.01)
+    c = HomeokineticController.from_params(3, 2, (4,), p)
+    assert c.params == p and (c.eps_C, c.mode, c.timing, c.sensor_noise) == (0.03, "exact", "paper", 0.01)
+    assert c.lambda_R == 0.0 and HomeokineticController(3, 2).lambda_R == hk_controller.ROBUST_LAMBDA_R
+    with pytest.raises(ValueError, match="eps_C"):
+        HomeokineticParams(eps_C=-1.0)
+
+
+@pytest.mark.parametrize("task", ["pendulum", "hexapod"])
+def test_eps_C_travels_from_the_config_to_the_controller(task):
+    """Typed fields from the config to the learner: what the config says is what the controller
+    uses (and the actor-critic likewise)."""
+    from hkrl_edu.experiments import HexapodConfig, PendulumConfig
+
+    cfg = (PendulumConfig if task == "pendulum" else HexapodConfig)(eps_C=0.037, eta_A=4.5,
+                                                                    hk_mode="exact")
+    learner = cfg.learner("hk", 2)
+    assert learner.hk.eps_C == 0.037 and learner.hk.params.eps_C == 0.037
+    assert learner.hk.mode == "exact" and learner.hk.lambda_R == 0.0
+    assert learner.ac.eta_A == 4.5 and learner.ac.params.eta_A == 4.5
+    robust = (PendulumConfig if task == "pendulum" else HexapodConfig)(lambda_R=0.002)
+    assert robust.learner("hk", 1).hk.lambda_R == 0.002

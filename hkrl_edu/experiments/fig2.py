@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from hkrl_edu._streams import row_seed
+from hkrl_edu.actor_critic import ActorCriticParams
 from hkrl_edu.agents import CONTROLLERS, Learner, PendulumSensors
 from hkrl_edu.experiments.runner import (
     _check_controllers,
@@ -34,6 +35,7 @@ from hkrl_edu.experiments.runner import (
     write_row_checkpoint,
 )
 from hkrl_edu.experiments.stats import t_interval
+from hkrl_edu.hk_controller import HomeokineticParams
 from hkrl_edu.ngnet import Grid
 
 __all__ = ["PendulumConfig", "pendulum_job", "run_pendulum", "summarise_pendulum",
@@ -108,12 +110,12 @@ class PendulumConfig:
         if seeds is None:
             seeds = [row_seed(self.seed, e, CONTROLLERS.index(controller)) for e in range(batch)]
         grid = Grid.pendulum(self.n_grid, self.omega_max, self.width_factor)
-        ac = dict(dt=self.dt, tau=self.tau, eta_A=self.eta_A, eta_C=self.eta_C,
-                  sigma0=self.sigma0, V0=self.V0, V1=self.V1, kappa=self.kappa)
-        hk = dict(eps_C=self.eps_C, eps_D=self.eps_D, c_init=self.c_init, mode=self.hk_mode,
-                  model_input=self.model_input, timing=self.hk_timing)
-        if self.hk_mode == "robust":
-            hk["lambda_R"] = self.lambda_R
+        ac = ActorCriticParams(dt=self.dt, tau=self.tau, eta_A=self.eta_A, eta_C=self.eta_C,
+                               sigma0=self.sigma0, V0=self.V0, V1=self.V1, kappa=self.kappa)
+        hk = HomeokineticParams(eps_C=self.eps_C, eps_D=self.eps_D, c_init=self.c_init,
+                                mode=self.hk_mode, model_input=self.model_input,
+                                lambda_R=self.lambda_R if self.hk_mode == "robust" else None,
+                                timing=self.hk_timing)
         return Learner(controller, grid, PendulumSensors(self.hk_omega_scale), batch, ac=ac,
                        tau_n=self.tau_n, hk=hk, seeds=seeds)
 
