@@ -155,3 +155,11 @@ def test_points_in_force_follow_POINTS_and_the_environment(monkeypatch):
         policy.parse_points({"3": -1})
     with pytest.raises(ValueError, match="look like"):
         policy.parse_points("3:1")
+
+
+def test_a_cell_that_fails_before_its_def_is_named_in_the_message():
+    with pytest.raises(CheckFailed) as info:
+        check("E", "x = rng.normal(size=3)\n\ndef error_from_shift(nu):\n    return nu @ nu\n")
+    msg = info.value.result.message
+    assert msg.startswith("error_from_shift is not defined")
+    assert "(note: the exercise cell raised NameError: name 'rng' is not defined" in msg

@@ -180,27 +180,28 @@ class Proxy:
 # -- finding the code of a function ---------------------------------------------------------------
 
 
-def _file_unit(text: str) -> str:
-    """The definitions of a ``.py`` file, other lines blanked (line numbers kept): functions,
+def _file_units(text: str) -> list[str]:
+    """The definitions of a ``.py`` file, one unit per statement (so that one failing statement
+    does not hide the next), each padded with blank lines to keep its line numbers: functions,
     classes, assignments and imports other than of ``hkrl_edu``."""
     tree = ast.parse(text)
     lines = text.splitlines()
     keep = (ast.FunctionDef, ast.ClassDef, ast.Assign, ast.AnnAssign)
+    units = []
     for st in tree.body:
         ok = isinstance(st, keep)
         if isinstance(st, (ast.Import, ast.ImportFrom)):
             mods = [a.name for a in st.names] if isinstance(st, ast.Import) else [st.module or ""]
             ok = not any(m.partition(".")[0] == "hkrl_edu" for m in mods) and not getattr(
                 st, "level", 0)
-        if not ok:
+        if ok:
             first = min([st.lineno] + [d.lineno for d in getattr(st, "decorator_list", [])])
-            for i in range(first - 1, st.end_lineno):
-                lines[i] = ""
-    return "\n".join(lines) + "\n"
+            units.append("\n" * (first - 1) + "\n".join(lines[first - 1:st.end_lineno]) + "\n")
+    return units
 
 
-def source_unit(func) -> tuple[str, str]:
-    """``(code, filename)`` to run in the sandbox for ``func``: its whole notebook cell, or the
+def source_units(func) -> list[tuple[str, str]]:
+    """``[(code, filename)]`` to run in the sandbox for ``func``: its whole notebook cell, or the
     definitions of its ``.py`` file.  Raises ``ValueError`` if the code cannot be found."""
     name = getattr(func, "__name__", type(func).__name__)
     code = getattr(func, "__code__", None)
@@ -209,10 +210,11 @@ def source_unit(func) -> tuple[str, str]:
                          f".py file")
     filename = code.co_filename
     if os.path.isfile(filename):
-        return _file_unit(Path(filename).read_text(encoding="utf-8")), filename
+        text = Path(filename).read_text(encoding="utf-8")
+        return [(unit, filename) for unit in _file_units(text)]
     lines = linecache.getlines(filename)
     if lines:
-        return "".join(lines), filename
+        return [("".join(lines), filename)]
     raise ValueError(f"the code of {name} cannot be found (defined with exec?): define it with "
                      "def in a notebook cell or a .py file")
 
@@ -340,18 +342,17 @@ def _resolve(label: str, func, timeout: float):
         return None, {}, (f"{func.__name__} is the package's reference implementation (imported),"
                           " not yours: define it in your code")
     try:
-        units = [source_unit(func)]
+        units = source_units(func)
     except (ValueError, SyntaxError, OSError) as exc:
         return None, {}, str(exc)
     for name in extras:  # e.g. Eq. (2)'s ngnet_basis, from its own cell of the same notebook
         other = getattr(func, "__globals__", {}).get(name)
         if callable(other) and not _reference_of(other):
             try:
-                unit = source_unit(other)
+                more = source_units(other)
             except (ValueError, SyntaxError, OSError):
                 continue
-            if unit not in units:
-                units.insert(0, unit)
+            units = [u for u in more if u not in units] + units
     return _submission_for(units, timeout), {**extras, registered: func.__name__}, None
 
 
@@ -377,6 +378,9 @@ def _check(label, func, *, seed=None, n_cases=None, points=None, timeout=None,
         warnings.simplefilter("ignore")
         res = evaluate(label, target, names, family_cases=family_cases, points=points,
                        timeout=timeout)
+    errors = [] if isinstance(func, Proxy) else list(getattr(target, "exec_errors", {}).values())
+    if errors and not res.passed:  # e.g. a cell that stopped before defining the function
+        res.message += f"\n(note: {errors[-1]})"
     del RECORDED[:-100]
     RECORDED.append(res)
     return res
