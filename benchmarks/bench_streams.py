@@ -40,7 +40,7 @@ def main(argv=None):
         streams = RowStreams(range(B), k)
         shared, per_row = [], []
         for _ in range(5):
-            shared.append(_time(lambda: rng.standard_normal((B, k)), args.steps))
+            shared.append(_time(lambda B=B, k=k, rng=rng: rng.standard_normal((B, k)), args.steps))
             per_row.append(_time(streams.draw, args.steps))
         a, b = min(shared), min(per_row)
         print(f"| {B} | {k} | {a:.2f} | {b:.2f} | {b / a:.2f} |")
