@@ -4,25 +4,34 @@
 (D, D0) and the short history an update needs.  Each :meth:`~HomeokineticController.step` learns
 from the transition just completed (:meth:`~HomeokineticController._learn`, written as the paper's
 pseudocode right after ``__init__``) and returns the probe K(x) = g(C x + C0) for the new sensor
-vector.  The equations themselves are in :mod:`hkrl_edu.homeokinesis`; this module adds the
-robust mode's safeguards (LpzRobots'), named ``ROBUST_*`` and cited in ``docs/derivation.md``.
+vector.  The equations themselves are in :mod:`hkrl_edu.homeokinesis`; the parameters
+(:class:`HomeokineticParams`) and the robust mode's safeguards (``ROBUST_*``, cited in
+``docs/derivation.md``) in :mod:`hkrl_edu.hk_params`, re-exported here.
 """
 
 from __future__ import annotations
 
 import warnings
-from dataclasses import dataclass
 
 import numpy as np
 
 from hkrl_edu._numerics import affine, clip
-from hkrl_edu._numerics import sech2 as _sech2
-from hkrl_edu._validate import as_finite, check_int, check_nonnegative
+from hkrl_edu._validate import as_finite, check_int
+from hkrl_edu.hk_params import (
+    EXACT_C_BOUND,
+    ROBUST_C0_CLIP,
+    ROBUST_C_CLIP,
+    ROBUST_D0_CLIP,
+    ROBUST_D_CLIP,
+    ROBUST_LAMBDA_R,
+    ROBUST_NU_CLIP,
+    DivergenceError,
+    DivergenceWarning,
+    HomeokineticParams,
+    g_prime_regularised,
+)
 from hkrl_edu.homeokinesis import (
-    EPS_C,
-    EPS_D,
     G_PRIME_FLOOR,
-    LAMBDA_D,
     bias_update,
     controller_update,
     error_from_shift,
@@ -35,152 +44,11 @@ from hkrl_edu.homeokinesis import (
     response_chi_nu,
 )
 
-__all__ = [
-    "ROBUST_Z_CLIP",
-    "ROBUST_ETA_CLIP",
-    "ROBUST_NU_CLIP",
-    "ROBUST_C_CLIP",
-    "ROBUST_D_CLIP",
-    "ROBUST_C0_CLIP",
-    "ROBUST_D0_CLIP",
-    "ROBUST_LAMBDA_R",
-    "EXACT_C_BOUND",
-    "TIMINGS",
-    "DivergenceError",
-    "DivergenceWarning",
-    "g_prime_regularised",
-    "HomeokineticParams",
-    "HomeokineticController",
-]
-
-# The safeguards of ``mode="robust"`` (docs/derivation.md section 6 and deviation 10). Each is pinned
-# by a test in tests/test_safeguards.py that fails when its value or its sign changes.
-#: |z| clip inside the regularised g' (LpzRobots' g'(z, eta), InvertMotorSpace/NStep/SeMoX).
-ROBUST_Z_CLIP = 3.0
-#: |eta_lpz| clip inside the regularised g' (the same LpzRobots formula).
-ROBUST_ETA_CLIP = 1.0
-#: Element-wise clip of the shift nu before Delta C (InvertMotorNStep clips v to +-1; SeMoX +-3).
-ROBUST_NU_CLIP = 1.0
-#: Element-wise clip of Delta C (InvertMotorNStep/SeMoX: squashsize = 0.01).
-ROBUST_C_CLIP = 0.01
-#: Element-wise clip of Delta D (InvertMotorNStep/SeMoX clip Delta A to squashsize = 0.01).
-ROBUST_D_CLIP = 0.01
-#: Element-wise clip of Delta C0 (InvertMotorNStep/SeMoX clip Delta H to 10 * squashsize = 0.1).
-ROBUST_C0_CLIP = 0.1
-#: Element-wise clip of Delta D0 (InvertMotorSpace's 0.1 for B; InvertMotorNStep clips B at 0.01).
-ROBUST_D0_CLIP = 0.1
-#: Default lambda_R of (R R^T + lambda_R I)^{-1} (InvertMotorNStep/SeMoX; InvertMotorSpace has none).
-ROBUST_LAMBDA_R = 1e-3
-#: ``mode="exact"`` reports divergence when max|C| exceeds this bound or is not finite (the exact
-#: rule has no safeguard; with C of order one a C beyond 1e6 is a runaway, not learning).
-EXACT_C_BOUND = 1e6
-
-
-class DivergenceError(FloatingPointError):
-    """``mode="exact"`` diverged: C ran over :data:`EXACT_C_BOUND`, or the loop matrix is singular."""
-
-
-class DivergenceWarning(RuntimeWarning):
-    """``mode="exact"`` diverged (``on_divergence="warn"``): C ran over :data:`EXACT_C_BOUND`."""
-
-
-
-def g_prime_regularised(z, eta_lpz):
-    """LpzRobots' regularised derivative g'(z, eta) = 1 - tanh^2(clip(z, +-3) + clip(eta, +-1)).
-
-    The derivative is taken at the shifted point z + eta (a mean-value-theorem estimate of
-    (g(z + eta) - g(z)) / eta), with both arguments clipped (:data:`ROBUST_Z_CLIP`,
-    :data:`ROBUST_ETA_CLIP`), then floored at :data:`~hkrl_edu.homeokinesis.G_PRIME_FLOOR`.
-    Computed as sech^2 (:func:`hkrl_edu._numerics.sech2`).  The robust mode's g'.
-
-    Parameters
-    ----------
-    z : array (..., m)
-        Controller input z = C x + C0.
-    eta_lpz : array (..., m)
-        Motor error in LpzRobots' sign convention (actual minus predicted), i.e. minus the paper's eta.
-    """
-    # g'(z, eta) = sech^2(clip(z, +-3) + clip(eta, +-1)), floored
-    return np.maximum(_sech2(clip(z, ROBUST_Z_CLIP) + clip(eta_lpz, ROBUST_ETA_CLIP)), G_PRIME_FLOOR)
-
+__all__ = ["HomeokineticController", "HomeokineticParams"]  # the second from hk_params
 
 _STATE_KEYS = ("C", "C0", "D", "D0", "x_prev", "z_prev", "y_prev", "valid")
 #: The extra state of ``timing="paper"``: the history one step older (x_{t-1}, z_{t-1}) and its mask.
 _PAPER_STATE_KEYS = ("x_prev2", "z_prev2", "valid2")
-#: The two readings of the dC rule's time indices (``docs/derivation.md`` section 4).
-TIMINGS = ("lpz", "paper")
-
-
-
-@dataclass(frozen=True)
-class HomeokineticParams:
-    """The homeokinetic controller's parameters, one line each: the single source of their defaults.
-
-    The experiment configs (:class:`~hkrl_edu.experiments.PendulumConfig`, ``HexapodConfig``) build
-    one from their fields; :meth:`HomeokineticController.from_params` builds the controller from it.
-    Invalid values raise ``ValueError`` naming the field.
-
-    Notes on the fields
-    -------------------
-    mode
-        "exact": g' = 1 - tanh^2, lambda_R = 0, no clipping; the updates are exactly -(eps / 2)
-        times the gradients (used by the gradient tests; it can diverge on long runs). "robust":
-        LpzRobots' safeguards, g' = 1 - tanh^2(clip(z, +-3) + clip(eta_lpz, +-1)), nu clipped to
-        +-1, element-wise update clipping (C, D: +-0.01; C0, D0: +-0.1), lambda_R = 1e-3 (the
-        ``ROBUST_*`` constants).
-    model_input
-        What the model M is fed: "u" the executed command (Eq. 7; the controller's ``step`` then
-        needs ``u_prev``), "y" the previous probe K(x_prev) (the paper's Fig. 1 and its 2013
-        follow-up).
-    timing
-        Time indices of the dC, dC0 rule (``docs/derivation.md`` section 4). The update made on
-        observing x_{t+1} always uses eta_t from xi_{t+1} = D m_t + D0 - x_{t+1}, R = C_t D_t and
-        the model update from the same xi. "lpz": g, g' and x at z_t = C x_t + C0, the step that
-        produced the command u_t (LpzRobots' InvertMotorNStep/SeMoX; the gradient of Section 3).
-        "paper": the paper's printed indices taken literally (eta_{t-1} with g_{t-2}, g'_{t-2},
-        x_{t-2}), i.e. g, g' and x at z_{t-1} = C x_{t-1} + C0, one step older than the step that
-        produced u_t. This needs a two-step history, so after construction or ``reset_history``
-        the first *two* calls of ``step`` learn nothing (no C, C0, D or D0 update) for the rows
-        concerned.
-    on_divergence
-        What ``mode="exact"`` does when an update takes max|C| over :data:`EXACT_C_BOUND` (or to a
-        non-finite value): "warn" issues one :class:`DivergenceWarning` naming the step and the
-        quantities and goes on; "raise" raises :class:`DivergenceError` before applying the update
-        (C, C0, D, D0 keep their last values). Either way a singular loop matrix R R^T raises
-        :class:`DivergenceError`. Robust mode never checks (its clipping bounds every update).
-    """
-
-    eps_C: float = EPS_C  #: controller rate, >= 0 (paper: 0.01 pendulum, 0.1 hexapod)
-    eps_D: float = EPS_D  #: model rate, >= 0 (not in the paper); D0 learns at 0.2 eps_D
-    c_init: float = 1.0  #: initial C = c_init I_{m x n} (LpzRobots' InvertMotorNStep default)
-    mode: str = "robust"  #: "robust" (LpzRobots' safeguards) or "exact" (see the notes)
-    model_input: str = "u"  #: "u" (the executed command, Eq. 7) or "y" (the probe, Fig. 1)
-    lambda_R: float | None = None  #: regularisation of R R^T, >= 0; None: 0 exact, 1e-3 robust
-    lambda_D: float = LAMBDA_D  #: regularisation of the pseudo-inverse of D (Eq. 9), >= 0
-    sensor_noise: float = 0.0  #: std of Gaussian noise added to every sensor in step(), >= 0
-    timing: str = "lpz"  #: the dC rule's time indices, "lpz" or "paper" (see the notes)
-    on_divergence: str = "warn"  #: exact mode's runaway C: "warn" or "raise" (see the notes)
-
-    def __post_init__(self):
-        # frozen: validated values are written back through object.__setattr__
-        for name in ("eps_C", "eps_D", "lambda_D", "sensor_noise"):
-            object.__setattr__(self, name, check_nonnegative(name, getattr(self, name)))
-        if self.lambda_R is not None:
-            object.__setattr__(self, "lambda_R", check_nonnegative("lambda_R", self.lambda_R))
-        if self.mode not in ("robust", "exact"):
-            raise ValueError(f"mode must be 'robust' or 'exact', got {self.mode!r}")
-        if self.model_input not in ("u", "y"):
-            raise ValueError(f"model_input must be 'u' or 'y', got {self.model_input!r}")
-        if not isinstance(self.timing, str) or self.timing not in TIMINGS:
-            raise ValueError(f"timing must be 'lpz' or 'paper', got {self.timing!r}")
-        if not isinstance(self.on_divergence, str) or self.on_divergence not in ("warn", "raise"):
-            raise ValueError(f"on_divergence must be 'warn' or 'raise', got {self.on_divergence!r}")
-        c = float(self.c_init)
-        if not np.isfinite(c):
-            raise ValueError(f"c_init must be a finite number, got {self.c_init!r}")
-        object.__setattr__(self, "c_init", c)
-
-
 _P = HomeokineticParams  # the defaults of the controller's keywords are the dataclass's
 
 
@@ -350,9 +218,11 @@ class HomeokineticController:
                 np.where(a[..., None], self.D + dD, self.D), np.where(a, self.D0 + dD0, self.D0))
 
     @classmethod
-    def from_params(cls, n, m, batch_shape=(), params: HomeokineticParams = HomeokineticParams(), *,
+    def from_params(cls, n, m, batch_shape=(), params: HomeokineticParams | None = None, *,
                     dtype=np.float64, C_init=None) -> HomeokineticController:
-        """The controller of ``n`` sensors and ``m`` motors over ``batch_shape`` with ``params``."""
+        """The controller of ``n`` sensors and ``m`` motors over ``batch_shape`` with ``params``
+        (default ``HomeokineticParams()``)."""
+        params = HomeokineticParams() if params is None else params
         return cls(n, m, batch_shape, eps_C=params.eps_C, eps_D=params.eps_D, c_init=params.c_init,
                    mode=params.mode, model_input=params.model_input, lambda_R=params.lambda_R,
                    lambda_D=params.lambda_D, dtype=dtype, C_init=C_init,
@@ -505,7 +375,6 @@ class HomeokineticController:
             )
         return arr
 
-
     def _divergence_message(self, C, D, z, active, C_new):
         """Name the step, the rows and the quantities of an exact-mode divergence (see _learn).
 
@@ -550,7 +419,6 @@ class HomeokineticController:
             self._divergence_warned = True
             msg = self._divergence_message(C, D, z, active, C_new)
             warnings.warn(msg, DivergenceWarning, stacklevel=4)
-
 
     def reset_history(self, rows=None):
         """Forget the history so that no update spans a trial boundary.

@@ -470,7 +470,8 @@ def bias_update(chi, eta, g, gp, eps_C=EPS_C):
 # names kept for code written before the controller moved to hk_controller.py
 
 #: The on-line controller's names, importable from here as before (``from hkrl_edu.homeokinesis
-#: import HomeokineticController`` in the notebooks and tests); they live in hk_controller.py.
+#: import HomeokineticController`` in the notebooks and tests); they live in hk_controller.py and
+#: hk_params.py.
 _MOVED_TO_HK_CONTROLLER = (
     "HomeokineticController", "HomeokineticParams", "DivergenceError", "DivergenceWarning",
     "EXACT_C_BOUND", "TIMINGS", "g_prime_regularised", "ROBUST_Z_CLIP", "ROBUST_ETA_CLIP",
@@ -480,13 +481,13 @@ _MOVED_TO_HK_CONTROLLER = (
 
 
 def __getattr__(name):
-    """The names of :data:`_MOVED_TO_HK_CONTROLLER`, from :mod:`hkrl_edu.hk_controller` (PEP 562).
+    """The names of :data:`_MOVED_TO_HK_CONTROLLER`, from hk_params or hk_controller (PEP 562).
 
     hk_controller.py imports this module (the controller composes the equations), so it cannot be
     imported at the top of this one; it is imported on the first use of one of these names.
     """
     if name in _MOVED_TO_HK_CONTROLLER:
-        from hkrl_edu import hk_controller
+        from hkrl_edu import hk_controller, hk_params
 
-        return getattr(hk_controller, name)
+        return getattr(hk_params if hasattr(hk_params, name) else hk_controller, name)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

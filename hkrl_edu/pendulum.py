@@ -15,11 +15,10 @@ closed forms the tests and notebooks check it against.
 
 Task
 ----
-:class:`PendulumSwingUp` is the swing-up task as a Gymnasium environment (one pendulum).
-:class:`hkrl_edu.pendulum_batch.PendulumSwingUpBatch` runs ``n`` independent tasks with one
-integrator call per control step, which is what the experiments use; a test holds the two to the
-same numbers, bit for bit.  Both follow REFERENCE.md section 5 and items 13-15 of section 8
-(over-rotation on the unwrapped angle, reward and ``t_up`` on the wrapped one).
+:class:`PendulumSwingUp` is the swing-up task as a Gymnasium environment (one pendulum), following
+REFERENCE.md section 5 and items 13-15 of section 8 (over-rotation on the unwrapped angle, reward
+and ``t_up`` on the wrapped one).  The experiments run :mod:`hkrl_edu.pendulum_batch`, the same
+task for ``n`` pendulums per integrator call; a test holds the two to the same numbers.
 
 :func:`video` runs the env and saves the motion as a GIF (drawing: :mod:`hkrl_edu.render`).
 """
@@ -40,24 +39,9 @@ from hkrl_edu._numerics import wrap_angle
 from hkrl_edu._validate import as_finite, check_nonnegative, check_positive
 
 __all__ = [
-    "PendulumParams",
-    "simulate",
-    "simulate_trajectory",
-    "wrap_angle",
-    "energy",
-    "elliptic_solution",
-    "period",
-    "UP_ANGLE",
-    "THETA_LIMIT",
-    "PENALTY_DURATION",
-    "PendulumSwingUp",
-    "video",
+    "PendulumParams", "simulate", "simulate_trajectory", "wrap_angle", "energy", "elliptic_solution",
+    "period", "UP_ANGLE", "THETA_LIMIT", "PENALTY_DURATION", "PendulumSwingUp", "video",
 ]
-
-
-# ----------------------------------------------------------------------------------------------
-# Parameters
-# ----------------------------------------------------------------------------------------------
 
 
 @dataclass(frozen=True)

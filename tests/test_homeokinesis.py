@@ -14,7 +14,8 @@ from hypothesis import strategies as st
 
 from hkrl_edu import hk_controller
 from hkrl_edu import homeokinesis as hk
-from hkrl_edu.hk_controller import HomeokineticController, g_prime_regularised
+from hkrl_edu.hk_controller import HomeokineticController
+from hkrl_edu.hk_params import g_prime_regularised
 from hkrl_edu.homeokinesis import (
     bias_update,
     controller_update,
@@ -838,12 +839,15 @@ def test_solve_helper_equals_numpy_solve_and_raises_on_singular():
 
 def test_controller_names_are_still_importable_from_homeokinesis():
     """The controller moved to hk_controller.py; the old import path gives the same objects."""
+    from hkrl_edu import hk_params
     from hkrl_edu.homeokinesis import DivergenceError
     from hkrl_edu.homeokinesis import HomeokineticController as Old
 
-    assert Old is HomeokineticController and DivergenceError is hk_controller.DivergenceError
+    assert Old is HomeokineticController and DivergenceError is hk_params.DivergenceError
+
     for name in hk._MOVED_TO_HK_CONTROLLER:
-        assert getattr(hk, name) is getattr(hk_controller, name), name
+        home = hk_params if hasattr(hk_params, name) else hk_controller
+        assert getattr(hk, name) is getattr(home, name), name
     with pytest.raises(AttributeError, match="no_such_name"):
         hk.no_such_name  # noqa: B018
 
@@ -866,7 +870,7 @@ def test_homeokinetic_params_are_the_one_source_of_defaults():
     p = HomeokineticParams(eps_C=0.03, mode="exact", timing="paper", sensor_noise=0.01)
     c = HomeokineticController.from_params(3, 2, (4,), p)
     assert c.params == p and (c.eps_C, c.mode, c.timing, c.sensor_noise) == (0.03, "exact", "paper", 0.01)
-    assert c.lambda_R == 0.0 and HomeokineticController(3, 2).lambda_R == hk_controller.ROBUST_LAMBDA_R
+    assert c.lambda_R == 0.0 and HomeokineticController(3, 2).lambda_R == hk.ROBUST_LAMBDA_R
     with pytest.raises(ValueError, match="eps_C"):
         HomeokineticParams(eps_C=-1.0)
 

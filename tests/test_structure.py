@@ -46,3 +46,114 @@ def test_the_package_uses_no_private_numpy_module():
              for i, line in enumerate(p.read_text(encoding="utf-8").splitlines(), 1)
              if PRIVATE_NUMPY.search(line)]
     assert not found, "private numpy API used:\n" + "\n".join(found)
+
+
+# ------------------------------------------------------------------------------------------------
+# Size: a module reads in one sitting, a function on one screen
+
+#: No module over this many lines (issue 14: "about 500") unless it is named below.
+MAX_MODULE_LINES = 500
+#: Modules allowed more, each with its own limit and the reason (docs/architecture.md, "Size").
+MODULE_EXCEPTIONS = {
+    "hkrl_edu/pendulum.py": (550, "params, simulate, closed forms and the env read top to bottom as "
+                                  "Gymnasium's pendulum.py; about half is docstrings; the stepper, "
+                                  "the batched task and the drawing are out already"),
+    "hkrl_edu/hk_controller.py": (530, "the controller reads whole: __init__, the pseudocode _learn, "
+                                       "step, trial starts, divergence reports, checkpoints; its "
+                                       "parameters and safeguards are out in hk_params.py"),
+}
+#: Not measured while another piece of work rewrites them (issue 14).
+NOT_MEASURED = ("hkrl_edu/hexapod.py", "hkrl_edu/grading/")
+
+#: No function or method over this many lines, its docstring included, unless named below.
+MAX_FUNCTION_LINES = 80
+FUNCTION_EXCEPTIONS = {
+    "hkrl_edu/experiments/fig4.py::hexapod_job": "the hexapod job's trial loop with its checkpoint "
+                                                 "and resume reads as one protocol",
+    "hkrl_edu/cli.py::build_parser": "one argparse table of every sub-command and option",
+}
+
+
+def _measured(path: Path) -> bool:
+    rel = _rel(path)
+    return not any(rel == n or (n.endswith("/") and rel.startswith(n)) for n in NOT_MEASURED)
+
+
+def test_no_module_is_over_about_500_lines():
+    too_long = []
+    for path in filter(_measured, _modules()):
+        n = len(path.read_text(encoding="utf-8").splitlines())
+        limit = MODULE_EXCEPTIONS.get(_rel(path), (MAX_MODULE_LINES, ""))[0]
+        if n > limit:
+            too_long.append(f"{_rel(path)}: {n} lines > {limit}")
+    assert not too_long, ("split these (or name them in MODULE_EXCEPTIONS with a reason, and in "
+                          "docs/architecture.md):\n" + "\n".join(too_long))
+
+
+def test_module_exceptions_are_still_needed():
+    for rel, (limit, reason) in MODULE_EXCEPTIONS.items():
+        n = len((ROOT / rel).read_text(encoding="utf-8").splitlines())
+        assert MAX_MODULE_LINES < n <= limit and reason, f"{rel}: {n} lines; drop or tighten it"
+
+
+def _functions(path: Path):
+    import ast
+
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+
+    def walk(node, prefix=""):
+        for child in ast.iter_child_nodes(node):
+            if isinstance(child, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                yield prefix + child.name, child.end_lineno - child.lineno + 1
+                yield from walk(child, prefix + child.name + ".")
+            elif isinstance(child, ast.ClassDef):
+                yield from walk(child, prefix + child.name + ".")
+
+    yield from walk(tree)
+
+
+def test_no_function_is_over_about_80_lines():
+    too_long = [f"{_rel(p)}::{name}: {n} lines" for p in filter(_measured, _modules())
+                for name, n in _functions(p)
+                if n > MAX_FUNCTION_LINES and f"{_rel(p)}::{name}" not in FUNCTION_EXCEPTIONS]
+    assert not too_long, ("shorten these (or name them in FUNCTION_EXCEPTIONS with a reason):\n"
+                          + "\n".join(too_long))
+
+
+# ------------------------------------------------------------------------------------------------
+# docs/architecture.md lists every module
+
+
+def _architecture_tree() -> dict[str, str]:
+    """path -> description of every file in the tree block of docs/architecture.md."""
+    text = (ROOT / "docs" / "architecture.md").read_text(encoding="utf-8")
+    block = text.split("## The tree", 1)[1].split("```", 2)[1]
+    entries, stack = {}, []
+    for line in block.splitlines():
+        if not line.strip():
+            continue
+        depth = (len(line) - len(line.lstrip(" "))) // 2
+        name, _, description = line.strip().partition(" ")
+        del stack[depth:]
+        if name.endswith("/"):
+            stack.append(name)
+        else:
+            entries["".join(stack) + name] = description.strip()
+    return entries
+
+
+def test_architecture_md_lists_every_module_with_a_line_and_nothing_else():
+    listed = _architecture_tree()
+    modules = {_rel(p) for p in _modules()}
+    assert not modules - set(listed), f"add to docs/architecture.md: {sorted(modules - set(listed))}"
+    gone = sorted(p for p in listed if not (ROOT / p).exists())
+    assert not gone, f"docs/architecture.md lists files that do not exist: {gone}"
+    assert all(listed[m] for m in modules), "every module needs its line"
+    assert "urdf/hexapod.urdf" in listed and "hkrl_edu/equation_map.json" in listed
+
+
+def test_architecture_md_names_the_size_exceptions():
+    text = (ROOT / "docs" / "architecture.md").read_text(encoding="utf-8")
+    size = text.split("## Size", 1)[1]
+    for rel in list(MODULE_EXCEPTIONS) + list(NOT_MEASURED):
+        assert f"`{rel.removeprefix('hkrl_edu/')}`" in size, rel
