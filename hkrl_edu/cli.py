@@ -6,6 +6,9 @@ import argparse
 import sys
 from pathlib import Path
 
+from hkrl_edu.experiments.fig2 import PendulumConfig
+from hkrl_edu.experiments.fig4 import HexapodConfig
+
 
 def _positive_int(text: str) -> int:
     try:
@@ -27,16 +30,23 @@ def _nonneg_int(text: str) -> int:
     return v
 
 
-def _add_run_args(p: argparse.ArgumentParser, what: str, count_name: str, count_default: int,
-                  trials_default: int, out_default: str) -> None:
+def _add_run_args(p: argparse.ArgumentParser, what: str, count_name: str, config,
+                  out_default: str) -> None:
+    """The run options; their defaults are read from ``config``'s presets (one source)."""
+    paper, classroom = config.at_scale("paper"), config.at_scale("classroom")
+    one = count_name[:-1]
+    p.add_argument("--scale", choices=("paper", "classroom"), default="paper",
+                   help=f"preset: paper ({getattr(paper, count_name)} {count_name} x "
+                        f"{paper.trials} trials, the default) or classroom "
+                        f"({getattr(classroom, count_name)} x {classroom.trials})")
     p.add_argument("--controller", choices=("rl", "hk", "both"), default="both",
                    help="rl: actor-critic with coloured-noise probe; hk: with the homeokinetic "
                         "probe (the paper's combined controller); both (default)")
-    p.add_argument(f"--{count_name}", type=_positive_int, default=count_default,
-                   help=f"independent {count_name} per controller (default {count_default}, "
-                        "the paper's)")
-    p.add_argument("--trials", type=_positive_int, default=trials_default,
-                   help=f"trials per {count_name[:-1]} (default {trials_default}, the paper's)")
+    p.add_argument(f"--{count_name}", type=_positive_int, default=None,
+                   help=f"independent {count_name} per controller (default: the scale's, "
+                        f"{getattr(paper, count_name)} at the paper's)")
+    p.add_argument("--trials", type=_positive_int, default=None,
+                   help=f"trials per {one} (default: the scale's, {paper.trials} at the paper's)")
     p.add_argument("--seed", type=_nonneg_int, default=0, help="root seed (default 0)")
     p.add_argument("--workers", type=_positive_int, default=1,
                    help="worker processes; the results do not depend on it (default 1)")
@@ -71,12 +81,12 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("pendulum", help="reproduce Fig. 2: pendulum swing-up, rl vs hk",
                        description="Reproduce the paper's Fig. 2 (pendulum swing-up). Writes "
                                    "OUT/pendulum.csv, OUT/pendulum.png and OUT/pendulum.json.")
-    _add_run_args(p, "pendulum", "experiments", 50, 400, "runs/pendulum")
+    _add_run_args(p, "pendulum", "experiments", PendulumConfig, "runs/pendulum")
 
     p = sub.add_parser("hexapod", help="reproduce Fig. 4: hexapod walking, rl vs hk",
                        description="Reproduce the paper's Fig. 4 (hexapod walking). Writes "
                                    "OUT/hexapod.csv, OUT/hexapod.png and OUT/hexapod.json.")
-    _add_run_args(p, "hexapod", "runs", 3, 4000, "runs/hexapod")
+    _add_run_args(p, "hexapod", "runs", HexapodConfig, "runs/hexapod")
     p.add_argument("--no-restart", action="store_true",
                    help="one continuous run: no resets between trials (beyond the paper)")
 
@@ -193,12 +203,24 @@ def _controllers(arg: str) -> tuple:
     return CONTROLLERS if arg == "both" else (arg,)
 
 
-def cli_pendulum(args) -> int:
-    from hkrl_edu.experiments import PendulumConfig, config_from_overrides, run_pendulum
+def _config(cls, args, count_name: str, **extra):
+    """The scale's preset, with the options given on the command line and --set on top."""
+    import dataclasses
 
-    base = dict(experiments=args.experiments, trials=args.trials, seed=args.seed,
-                controllers=_controllers(args.controller))
-    cfg = config_from_overrides(PendulumConfig, base, args.set)
+    from hkrl_edu.experiments import config_from_overrides
+
+    base = dataclasses.asdict(cls.at_scale(args.scale))
+    base.update(seed=args.seed, controllers=_controllers(args.controller), **extra)
+    for name in (count_name, "trials"):
+        if getattr(args, name) is not None:
+            base[name] = getattr(args, name)
+    return config_from_overrides(cls, base, args.set)
+
+
+def cli_pendulum(args) -> int:
+    from hkrl_edu.experiments import PendulumConfig, run_pendulum
+
+    cfg = _config(PendulumConfig, args, "experiments")
     summary = run_pendulum(cfg, args.out, workers=args.workers, resume=args.resume,
                            force=args.force, progress=not args.no_progress)
     _print_summary("pendulum", summary, "t_up (s)")
@@ -230,11 +252,9 @@ def _print_summary(task: str, summary: dict, unit: str) -> None:
 
 
 def cli_hexapod(args) -> int:
-    from hkrl_edu.experiments import HexapodConfig, config_from_overrides, run_hexapod
+    from hkrl_edu.experiments import HexapodConfig, run_hexapod
 
-    base = dict(runs=args.runs, trials=args.trials, seed=args.seed,
-                controllers=_controllers(args.controller), no_restart=args.no_restart)
-    cfg = config_from_overrides(HexapodConfig, base, args.set)
+    cfg = _config(HexapodConfig, args, "runs", no_restart=args.no_restart)
     summary = run_hexapod(cfg, args.out, workers=args.workers, resume=args.resume,
                           force=args.force, progress=not args.no_progress)
     _print_summary("hexapod", summary, "speed (m/s)")
@@ -249,22 +269,35 @@ def cli_quickstart(args) -> int:
 
     out = Path(args.out)
     t0 = time.time()
-    print("Fig. 2 (classroom scale): pendulum swing-up, 10 experiments x 60 trials per controller")
     resume, force = getattr(args, "resume", False), getattr(args, "force", False)
     if out.exists() and any(out.iterdir()) and not (resume or force):
         raise ValueError(f"--out {out} already holds results; pass --resume to continue them or "
                          "--force to overwrite them")
-    cfg = PendulumConfig(experiments=10, trials=60, seed=args.seed, batch_size=10)
+    cfg = PendulumConfig.at_scale("classroom", seed=args.seed)
+    print(f"Fig. 2 (classroom scale): pendulum swing-up, {cfg.experiments} experiments x "
+          f"{cfg.trials} trials per controller")
     summary = run_pendulum(cfg, out / "pendulum", workers=args.workers, resume=resume,
                            force=force, progress=not args.no_progress)
     _print_summary("pendulum", summary, "t_up (s)")
-    print("Fig. 4 (classroom scale): hexapod walking, 1 run x 6 trials of 10 s per controller")
-    hcfg = HexapodConfig(runs=1, trials=6, trial_duration=10.0, seed=args.seed)
+    hcfg = HexapodConfig.at_scale("classroom", seed=args.seed)
+    print(f"Fig. 4 (classroom scale): hexapod walking, {hcfg.runs} runs x {hcfg.trials} trials of "
+          f"{hcfg.trial_duration:g} s per controller")
     hsummary = run_hexapod(hcfg, out / "hexapod", workers=args.workers, resume=resume,
                            force=force, progress=not args.no_progress)
     _print_summary("hexapod", hsummary, "speed (m/s)")
+    print(QUICKSTART_HEXAPOD_NOTE)
     print(f"quickstart done in {time.time() - t0:.0f} s; figures in {out}")
     return 0
+
+
+#: What the quickstart's hexapod part can and cannot show (docs/results.md, Fig. 4).
+QUICKSTART_HEXAPOD_NOTE = """\
+  Note: these are a hexapod's first trials only. In them the noise-probed learner is ahead (as
+  in every full-scale run's first 200 trials); whether the homeokinetic probe overtakes it takes
+  thousands of trials and is what the full-scale run decides. The full-scale figures:
+  docs/figures/fig4.png (3 runs x 4000 trials at 200 Hz physics: hk ahead in 2 of 3 runs, not
+  significant) and results/fig4/ (10 runs x 4000 trials at 100 Hz, judged by the pre-registered
+  test in docs/results.md)."""
 
 
 _EXPERIMENTS = {"pendulum": cli_pendulum, "hexapod": cli_hexapod, "quickstart": cli_quickstart}

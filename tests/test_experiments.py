@@ -475,3 +475,30 @@ def test_hexapod_no_restart_runs_windows_and_refuses_resume(tmp_path):
     assert len(lines) == 1 + 2 * 2
     with pytest.raises(ValueError, match="no-restart"):
         run_hexapod(cfg, tmp_path / "a", resume=True, progress=False)
+
+
+def test_scales_are_named_presets_of_the_config_dataclasses(capsys):
+    from hkrl_edu.experiments.fig2 import SCALES as P
+    from hkrl_edu.experiments.fig4 import SCALES as H
+
+    # the paper's scale is the dataclass defaults, which are the paper's protocol
+    assert PendulumConfig.at_scale("paper") == PendulumConfig()
+    assert (PendulumConfig().experiments, PendulumConfig().trials) == (50, 400)
+    assert (HexapodConfig().runs, HexapodConfig().trials, HexapodConfig().physics_hz) == (3, 4000, 100)
+    c = PendulumConfig.at_scale("classroom", seed=4)
+    assert (c.experiments, c.trials, c.seed) == (10, 60, 4) and P["classroom"]["experiments"] == 10
+    h = HexapodConfig.at_scale("classroom")
+    assert (h.runs, h.trials, h.trial_duration) == (H["classroom"]["runs"], 6, 10.0)
+    with pytest.raises(ValueError, match="scale must be one of"):
+        HexapodConfig.at_scale("huge")
+    # the CLI's help reads its defaults from the presets
+    with pytest.raises(SystemExit):
+        main(["pendulum", "--help"])
+    assert "paper (50 experiments x 400 trials" in capsys.readouterr().out
+
+
+def test_cli_single_run_prints_no_interval(tmp_path, capsys):
+    assert main(["hexapod", "--runs", "1", "--trials", "1", "--controller", "rl", "--no-progress",
+                 "--out", str(tmp_path / "h"), "--set", "trial_duration=0.5"]) == 0
+    out = capsys.readouterr().out
+    assert "(n/a)" in out and "+- 0.000" not in out and "None" not in out

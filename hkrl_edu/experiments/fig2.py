@@ -38,7 +38,7 @@ from hkrl_edu.experiments.stats import t_interval
 from hkrl_edu.hk_controller import HomeokineticParams
 from hkrl_edu.ngnet import Grid
 
-__all__ = ["PendulumConfig", "pendulum_job", "run_pendulum", "summarise_pendulum",
+__all__ = ["SCALES", "PendulumConfig", "pendulum_job", "run_pendulum", "summarise_pendulum",
            "PENDULUM_HEADER"]
 
 
@@ -85,6 +85,13 @@ class PendulumConfig:
     lambda_R: float = 1e-3         #: regularisation of (R R^T + lambda I)^-1 (robust)
     hk_omega_scale: float = 2 * np.pi  #: the HK sees omega / hk_omega_scale
     hk_timing: str = "lpz"         #: dC time indices: "lpz" (g, g', x at z_t) or "paper" (at z_{t-1})
+
+    @classmethod
+    def at_scale(cls, scale: str = "paper", **overrides) -> PendulumConfig:
+        """The named preset ``scale`` (:data:`SCALES`), with any field overridden."""
+        if scale not in SCALES:
+            raise ValueError(f"scale must be one of {sorted(SCALES)}, got {scale!r}")
+        return cls(**{**SCALES[scale], **overrides})
 
     def __post_init__(self):
         from hkrl_edu._validate import check_int, check_positive
@@ -283,3 +290,6 @@ def summarise_pendulum(data: dict, cfg: PendulumConfig) -> dict:
     return out
 
 
+#: The two scales of PendulumConfig (shared/DESIGN.md, "Scales"): "paper" is the dataclass's defaults, the
+#: paper's protocol; "classroom" is 10 experiments x 60 trials: RL's fast rise and the combined controller's slow start (about a minute on 2 cores).
+SCALES = {"paper": {}, "classroom": dict(experiments=10, trials=60, batch_size=10)}

@@ -38,7 +38,7 @@ from hkrl_edu.experiments.stats import fig4_test, occupancy_entropy, t_interval
 from hkrl_edu.hk_controller import HomeokineticParams
 from hkrl_edu.ngnet import Grid
 
-__all__ = ["HexapodConfig", "hexapod_job", "run_hexapod", "summarise_hexapod", "trial_seed",
+__all__ = ["SCALES", "HexapodConfig", "hexapod_job", "run_hexapod", "summarise_hexapod", "trial_seed",
            "HEXAPOD_HEADER"]
 
 
@@ -81,6 +81,13 @@ class HexapodConfig:
     hk_sensor_noise: float = 0.05  #: std of noise on the HK's sensors; the standing robot is a
                                    #: fixed point that a noise-free controller never leaves
     hk_timing: str = "lpz"         #: dC time indices: "lpz" (g, g', x at z_t) or "paper" (at z_{t-1})
+
+    @classmethod
+    def at_scale(cls, scale: str = "paper", **overrides) -> HexapodConfig:
+        """The named preset ``scale`` (:data:`SCALES`), with any field overridden."""
+        if scale not in SCALES:
+            raise ValueError(f"scale must be one of {sorted(SCALES)}, got {scale!r}")
+        return cls(**{**SCALES[scale], **overrides})
 
     def __post_init__(self):
         from hkrl_edu._validate import check_int, check_positive
@@ -364,3 +371,6 @@ def summarise_hexapod(data: dict) -> dict:
     return out
 
 
+#: The two scales of HexapodConfig (shared/DESIGN.md, "Scales"): "paper" is the dataclass's defaults, the
+#: paper's protocol; "classroom" is 2 runs x 6 trials of 10 s: the first trials only, which do not show the full run's ordering (docs/results.md).
+SCALES = {"paper": {}, "classroom": dict(runs=2, trials=6, trial_duration=10.0)}
