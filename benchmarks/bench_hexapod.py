@@ -11,14 +11,20 @@ Measures, in one run on this machine:
    (actions are precomputed).
 2. the wall time of one paper-scale run (4000 trials x 20 s) implied by these figures, and of
    Fig. 4 (6 runs) with two processes on two cores (measured side by side);
-3. physics rate: 200 Hz / 50 Hz control against 240 Hz / 48 Hz (RTF and gait speed);
-4. behaviour: standing height, tripod gait speeds, random-command speeds, servo step response.
+3. physics rate: 100 Hz and 200 Hz / 50 Hz control against 240 Hz / 48 Hz (RTF and gait speed);
+4. behaviour: standing height, tripod gait speeds, random-command speeds, servo step response;
+5. with ``--step-study`` only: every check that depends on the physics step (standing for 60 s,
+   servo step response, knee spring-damper stability, snapshot reset, check_env, speeds) and the
+   CPU per trial, side by side for several physics rates and solver iteration counts (issue 15).
+   This replaces only its own section of the output file.
 
 Usage::
 
     python benchmarks/bench_hexapod.py                 # full (a few minutes)
     python benchmarks/bench_hexapod.py --quick         # a smoke run (< 1 min)
     python benchmarks/bench_hexapod.py --out FILE.md
+    python benchmarks/bench_hexapod.py --step-study    # the physics-step study (~20 min)
+    python benchmarks/bench_hexapod.py --step-study --configs 200:50,100:50,100:30 --no-scan
 """
 
 from __future__ import annotations
@@ -42,6 +48,11 @@ ROOT = Path(__file__).resolve().parent.parent
 
 
 # ------------------------------------------------------------------------------------ workloads
+def _rate(physics_hz) -> dict:
+    """Keyword arguments for HexapodEnv: the given physics rate, or the env's default."""
+    return {} if physics_hz is None else {"physics_hz": physics_hz}
+
+
 def _actions(kind: str, n: int, control_dt: float, seed: int = 0) -> np.ndarray:
     if kind == "standing":
         return np.zeros((n, 12))
@@ -52,9 +63,9 @@ def _actions(kind: str, n: int, control_dt: float, seed: int = 0) -> np.ndarray:
     raise ValueError(kind)
 
 
-def time_env(kind: str, physics_hz=200, control_hz=50, seed=0) -> tuple[float, float, np.ndarray]:
+def time_env(kind: str, physics_hz=None, control_hz=50, seed=0) -> tuple[float, float, np.ndarray]:
     """Wall time and CPU time of one 20 s trial of HexapodEnv, and the final thorax position."""
-    env = HexapodEnv(physics_hz=physics_hz, control_hz=control_hz)
+    env = HexapodEnv(control_hz=control_hz, **_rate(physics_hz))
     try:
         actions = _actions(kind, env.trial_steps, env.control_dt, seed)
         env.reset(seed=seed)
@@ -67,14 +78,14 @@ def time_env(kind: str, physics_hz=200, control_hz=50, seed=0) -> tuple[float, f
         env.close()
 
 
-def time_bare(kind: str, physics_hz=200, control_hz=50, seed=0) -> tuple[float, float, np.ndarray]:
+def time_bare(kind: str, physics_hz=None, control_hz=50, seed=0) -> tuple[float, float, np.ndarray]:
     """The same trial as a bare loop: knee springs + stepSimulation (+ hip targets if needed).
 
     The world is built by HexapodEnv (identical URDF, ground, solver settings and start state);
     only the stepping loop differs.  Hip targets are sent once per control step except when
     standing, where the targets are constant and sent once.
     """
-    env = HexapodEnv(physics_hz=physics_hz, control_hz=control_hz)
+    env = HexapodEnv(control_hz=control_hz, **_rate(physics_hz))
     try:
         actions = _actions(kind, env.trial_steps, env.control_dt, seed)
         env.reset(seed=seed)
@@ -201,8 +212,9 @@ def servo_step(axis: int) -> dict:
 # The physics step (issue 15): every check that depends on it, side by side for several
 # (physics_hz, numSolverIterations[, knee_c]) settings.  `python benchmarks/bench_hexapod.py
 # --step-study` runs only this and splices its section into docs/benchmarks_hexapod.md.
-STUDY_CONFIGS = "200:50,100:50,100:30,100:20,100:10"
+STUDY_CONFIGS = "200:50,100:50,100:60,100:40,100:30,100:20,100:10,100:50:0.01"
 STUDY_HEADING = "## Physics step: 100 Hz against 200 Hz, and the solver iterations"
+MAIN_HEADING = "## Hexapod environment (`hkrl_edu.hexapod`)"
 
 
 def parse_configs(text: str) -> list[dict]:
@@ -471,7 +483,7 @@ def speed_checks(n_random: int, **env_kw) -> dict:
 def cpu_per_trial(configs: list[dict], repeats: int) -> dict:
     """CPU s per 20 s trial (standing, gait, random), interleaved: every repeat runs every config
     once per workload, so a load change hits all configs alike.  Returns, per config index and
-    workload, (median CPU s, median of the per-repeat ratios to configs[0])."""
+    workload, (median CPU s, median of the per-repeat ratios to configs[0] and to configs[1])."""
     cpu = {(i, k): [] for i in range(len(configs)) for k in ("standing", "gait", "random")}
     for _ in range(repeats):
         for kind in ("standing", "gait", "random"):
@@ -489,7 +501,9 @@ def cpu_per_trial(configs: list[dict], repeats: int) -> dict:
     out = {}
     for (i, kind), v in cpu.items():
         ratios = [a / b for a, b in zip(v, cpu[0, kind])]
-        out[i, kind] = (statistics.median(v), statistics.median(ratios))
+        ratios1 = [a / b for a, b in zip(v, cpu[min(1, len(configs) - 1), kind])]
+        out[i, kind] = (statistics.median(v), statistics.median(ratios),
+                        statistics.median(ratios1))
     return out
 
 
@@ -681,13 +695,16 @@ def step_study(configs: list[dict], repeats: int, n_random: int, seeds=(0, 1, 2)
         f"per-repeat ratios to {names[0]}. The machine is shared: 2 logical CPUs, load averages "
         f"(1/5/15 min) {loads[0]} at the start, {loads[-2]} before and {loads[-1]} after the "
         "timing; ratios measured side by side are the figures to trust.\n")
-    out("| setting | standing | gait | random | 80 000 random trials, physics only, 2 cores |")
-    out("|---|---|---|---|---|")
+    other = names[min(1, len(names) - 1)]
+    out(f"| setting | standing | gait | random | gait / random against {other} | "
+        "80 000 random trials, physics only, 2 cores |")
+    out("|---|---|---|---|---|---|")
     for i, name in enumerate(names):
         cells = [f"{cpu[i, k][0]:.3f} s ({cpu[i, k][1]:.2f})" for k in ("standing", "gait",
                                                                           "random")]
+        vs = f"{100 * (cpu[i, 'gait'][2] - 1):+.0f} % / {100 * (cpu[i, 'random'][2] - 1):+.0f} %"
         hours = 80000 * cpu[i, "random"][0] / 2 / 3600
-        out(f"| {name} | " + " | ".join(cells) + f" | {hours:.1f} h |")
+        out(f"| {name} | " + " | ".join(cells) + f" | {vs} | {hours:.1f} h |")
     out("")
     return lines
 
@@ -739,7 +756,21 @@ def main(argv=None) -> int:
                          f"commas, the first is the reference (default {STUDY_CONFIGS})")
     ap.add_argument("--no-scan", action="store_true",
                     help="step study without the knee explosion scan (the slowest part)")
+    ap.add_argument("--knee-soak", type=int, metavar="N", default=0,
+                    help="only print a soak test of the knee spring-damper at the env defaults: "
+                         "N x 20 s trials each of random, random +-1 and alternating +-1 "
+                         "commands (seeds 100...), per setting of --configs")
     args = ap.parse_args(argv)
+    if args.knee_soak:
+        print(f"load averages {_load()}")
+        for kw in parse_configs(args.configs):
+            for kind in ("random", "bang", "alternate"):
+                r = knee_stress([(kind, 100 + s) for s in range(args.knee_soak)], **kw)
+                print(f"{config_name(kw)}, {kind}: exploded {r['exploded']}/{r['n']}, "
+                      f"max knee speed {r['qd_max']:.1f} rad/s, deflection {r['q_max']:.2f} rad",
+                      flush=True)
+        print(f"load averages {_load()}")
+        return 0
     repeats = 1 if args.quick else args.repeats
     n_random = 2 if args.quick else 10
     started = time.perf_counter()
@@ -765,13 +796,19 @@ def main(argv=None) -> int:
 
     cmd = "python benchmarks/bench_hexapod.py" + (" --quick" if args.quick else "") + (
         f" --repeats {args.repeats}" if args.repeats != 5 and not args.quick else "")
-    out("## Hexapod environment (`hkrl_edu.hexapod`)\n")
+    d = HexapodEnv()
+    defaults = (f"{d.physics_hz} Hz physics, {d.control_hz} Hz control ({d.substeps} substeps), "
+                f"{d.num_solver_iterations} solver iterations, servos {d.servo_force:g} N m / "
+                f"kp {d.position_gain:.3f} / kd {d.velocity_gain:g}, knees k {d.knee_k:g} / "
+                f"c {d.knee_c:g}")
+    d.close()
+    out(MAIN_HEADING + "\n")
     out(f"- date: {_dt.datetime.now().strftime('%Y-%m-%d %H:%M')}")
     out(f"- machine: {machine()}")
     out(f"- command: `{cmd}`")
-    out("- defaults: 200 Hz physics, 50 Hz control (4 substeps), 50 solver iterations, servos "
-        "2 N m / kp 0.036 / kd 1, knees k 1.0 / c 0.02; one trial = 20 s = 1000 steps; "
-        f"timings are the best of {repeats} trial(s), one process, controller cost excluded.\n")
+    out(f"- defaults: {defaults}; one trial = 20 s = 1000 steps; timings are the best of "
+        f"{repeats} trial(s), one process, controller cost excluded; load averages "
+        f"(1/5/15 min) {_load()} at the start on {os.cpu_count()} CPUs.\n")
 
     # 1. env vs bare loop
     out("### Env against a bare PyBullet loop (same URDF, same physics)\n")
@@ -806,8 +843,8 @@ def main(argv=None) -> int:
         f"scatter by +-10 % (load average {load0:.1f} before, {load1:.1f} after, "
         f"{os.cpu_count()} CPUs), so the env's overhead is measured directly below.\n")
     out("Cost per control step outside the physics (CPU us per env.step; stepSimulation replaced "
-        "by a no-op), against the physics itself (4 real stepSimulation calls):\n")
-    out("| workload | env: Python + API calls | bare loop: same | physics (4 steps) | "
+        f"by a no-op), against the physics itself ({d.substeps} real stepSimulation calls):\n")
+    out(f"| workload | env: Python + API calls | bare loop: same | physics ({d.substeps} steps) | "
         "env overhead = extra / (bare + physics) |")
     out("|---|---|---|---|---|")
     direct = []
@@ -837,18 +874,18 @@ def main(argv=None) -> int:
         "plus the learners' own cost.\n")
 
     # 3. physics rate
-    out("### Physics rate: 200 Hz / 50 Hz control against 240 Hz / 48 Hz\n")
+    out("### Physics rate: 100 Hz and 200 Hz / 50 Hz control against 240 Hz / 48 Hz\n")
     out("RTF here per CPU second, best of the repeats.\n")
     out("| physics / control | kp | standing RTF | gait RTF | random RTF | gait mean speed (m/s) |")
     out("|---|---|---|---|---|---|")
-    for hz, ctrl in ((200, 50), (240, 48)):
+    for hz, ctrl in ((100, 50), (200, 50), (240, 48)):
         r = {k: 20.0 / _best(time_env, k, repeats, physics_hz=hz, control_hz=ctrl)[1]
              for k in ("standing", "gait", "random")}
         g = mean_speed(lambda t, n: tripod_gait(t), physics_hz=hz, control_hz=ctrl)
         out(f"| {hz} Hz / {ctrl} Hz | {7.2 / hz:.3f} | {r['standing']:.1f} | {r['gait']:.1f} | "
             f"{r['random']:.1f} | {g['mean_speed']:.3f} |")
-    out("\n200 Hz is chosen: an exact 50 Hz control rate (the paper's dt = 0.02 s) with 4 "
-        "substeps, faster, and the same gait within a few per cent.\n")
+    out("\n100 Hz is the default (LpzRobots' 10 ms step, 2 substeps per 50 Hz control step); "
+        "see the physics-step study below for every check that depends on the step.\n")
 
     # 4. behaviour
     out("### Behaviour (one 20 s trial each, reset(seed=0); speeds in m/s)\n")
@@ -887,9 +924,9 @@ def main(argv=None) -> int:
             f"{s['err_1s']:.4f} |")
     out(f"\nBenchmark wall time: {time.perf_counter() - started:.0f} s.\n")
 
-    text = "\n".join(lines)
     path = Path(args.out)
     path.parent.mkdir(parents=True, exist_ok=True)
+    text = splice_section(path, MAIN_HEADING, lines)  # keeps the step study and notes below
     path.write_text(text)
     print(text)
     print(f"wrote {path}", file=sys.stderr)

@@ -22,13 +22,13 @@ Time steps
   would give 48 Hz control, since 240 / 50 is not an integer).
 
 100 Hz against 200 Hz (docs/benchmarks_hexapod.md, "Physics step"): the same standing height
-(0.1046 vs 0.1048 m), servo time constant (0.14-0.16 s) and speeds (tripod 0.212 vs 0.206 m/s,
-random commands 0.038 vs 0.038 m/s) at about half the CPU per trial.  What the coarser step
-costs: the lift servo holds a load 0.009 rad short instead of 0.005 (the solver converges less
-per step; 60 iterations would restore 200 Hz's figure), and the explicit knee spring-damper sits
-much nearer its stability limit (it explodes from c = 0.023 or k = 1.5 at 100 Hz, from c = 0.05
-or k = 16 at 200 Hz; defaults c = 0.02, k = 1).  The committed 3 x 4000-trial Fig. 4 run used
-200 Hz (``HexapodConfig.physics_hz``).
+(0.1046 vs 0.1048 m), servo time constant (t63 0.14-0.16 s) and speeds (tripod 0.212 vs 0.206
+m/s, random commands 0.038 vs 0.038 m/s), at 0.52-0.54 of the CPU per trial.  What the coarser
+step costs: the lift servo holds a load 0.009 rad short instead of 0.005 (the solver converges
+less per step; 60 iterations would restore 200 Hz's figure), and the explicit knee
+spring-damper sits much nearer its stability limit (it explodes from c = 0.023 or k = 1.5 at
+100 Hz, from c = 0.05 or k = 14 at 200 Hz; defaults c = 0.02, k = 1; no explosion at the
+defaults in 180 stress trials).  The committed 3 x 4000-trial Fig. 4 run used 200 Hz.
 
 Axis order (the learners depend on it)
 --------------------------------------
@@ -177,9 +177,10 @@ REST_HEIGHT = 0.105
 MAX_SPEED = 100.0
 #: The knee spring-damper's stability bounds (see HexapodEnv, ``knee_c``) are those of an
 #: isolated tibia with this fraction of its inertia about the knee: a knee torque also moves the
-#: femur and the floating thorax.  Fitted to the measured explosions at 100 and 200 Hz (c scans
-#: at k = 1, k scans at c = 0.01 and 0.02: every exploding setting lies beyond the bound; the
-#: fraction implied by the scans lies between 0.77 and 0.86), docs/benchmarks_hexapod.md.
+#: femur and the floating thorax.  Measured (docs/benchmarks_hexapod.md, c scans at k = 1 and k
+#: scans at c = 0.01 and 0.02, at 100 and 200 Hz and 10-60 solver iterations): every exploding
+#: setting needs a fraction >= 0.814 to be stable as an isolated tibia, so 0.8 refuses them all;
+#: some stable settings reach 0.84.
 KNEE_INERTIA_FRACTION = 0.8
 #: Knee names in leg order.
 KNEE_NAMES: tuple[str, ...] = tuple(f"{leg}_knee" for leg in LEGS)
@@ -387,7 +388,9 @@ class HexapodEnv(_EnvBase):
         with ``KNEE_INERTIA_FRACTION`` = 0.8 of I: b < 1.6 and a + 2 b < 3.2.  Beyond them the
         constructor raises ValueError.  At 100 Hz that allows c < 0.0211 (k = 1) and
         k < 1.21 (c = 0.02): the defaults are 5 % inside; c = 0.023 and k = 1.5 explode.  At
-        200 Hz c < 0.0496 and k < 12.8 (c = 0.05 and k = 16 explode).
+        200 Hz c < 0.0496 and k < 12.8 (c = 0.0505 and k = 14 explode).  Halving c at 100 Hz
+        (0.01: the per-step damping c dt / I of 200 Hz) would restore 200 Hz's margins (c x 2.3,
+        k x 3.5) and passes the same behaviour checks.
     knee_rest : float
         Knee rest angle q0, rad, in [-pi/4, pi/4] (default 0: tibia vertical).
     foot_friction : float
@@ -400,9 +403,9 @@ class HexapodEnv(_EnvBase):
         step over the contacts, joint limits and servo motors.  Chosen by the behaviour checks at
         100 Hz (docs/benchmarks_hexapod.md): 50 passes all of them; 40 and 30 leave the lift
         servo 0.017 and 0.035 rad short of its target under the leg's weight (check: < 0.01),
-        20 also lets the standing thorax sink 1.4 mm, 10 creeps 0.8 mm/s and chatters.  Each
-        iteration costs about 1 % of a trial's CPU at 100 Hz (30 would save 17 %); 60 matches
-        the servo accuracy of 200 Hz / 50 at about +8 %.
+        20 also lets the standing thorax sink 1.4 mm, 10 creeps up to 1.8 mm/s and fails the knee
+        checks.  Each iteration costs about 0.7-1 % of a trial's CPU at 100 Hz (30 would
+        save 14-16 %); 60 matches the servo accuracy of 200 Hz / 50 at +8-10 %.
     reset_height : float
         Thorax height at reset, m (default 0.15: every foot clears the ground at any hip angle).
     reset_angle_scale : float

@@ -260,11 +260,11 @@ def test_knee_default_damping_returns_to_rest(hz):
 
 
 @pytest.mark.parametrize(("hz", "c_boom", "k_boom", "c_ok", "k_ok"),
-                         [(100, 0.023, 1.5, 0.021, 1.2), (200, 0.05, 16.0, 0.048, 12.0)])
+                         [(100, 0.0228, 1.5, 0.021, 1.2), (200, 0.0505, 14.0, 0.048, 12.0)])
 def test_knee_stability_bound_is_validated(hz, c_boom, k_boom, c_ok, k_ok):
     """The constructor refuses the knee settings that were measured to explode (stress trials,
-    docs/benchmarks_hexapod.md): c = 0.023 or k = 1.5 at 100 Hz, c = 0.05 or k = 16 at 200 Hz,
-    the other at its default.  The measured stable neighbours are accepted."""
+    docs/benchmarks_hexapod.md): c = 0.0228 or k = 1.5 at 100 Hz, c = 0.0505 or k = 14 at
+    200 Hz, the other at its default.  Stable settings near the bound are accepted."""
     env = HexapodEnv(physics_hz=hz)  # the defaults (k 1, c 0.02) lie inside the bound
     env.close()
     for kw in ({"knee_c": c_ok}, {"knee_k": k_ok}):

@@ -144,8 +144,10 @@
        = 2.073e-5 + 0.03 * 0.01125^2 = 3.80e-6; foot 2/5 * 0.01 * 0.01^2 = 4.0e-7 + 0.01 * 0.03375^2
        = 1.139e-5; sum 3.63e-5. Axial: 0.03 * 0.008^2 / 2 + 4.0e-7 = 1.36e-6.
        About the knee axis: I_knee = 3.63e-5 + 0.04 * 0.05625^2 = 1.629e-4 kg m^2 (sets the knee's
-       natural frequency sqrt(k / I_knee) = 78 rad/s at k = 1 N m/rad and the stability bound of
-       the explicit damper, c < 2 I_knee / dt).
+       natural frequency sqrt(k / I_knee) = 78 rad/s at k = 1 N m/rad and the stability bounds of
+       the explicit spring-damper: an isolated tibia needs c dt / I < 2 and
+       k dt^2 / I + 2 c dt / I < 4; in the robot the femur and thorax recoil and the measured
+       explosions fit these bounds with 0.8 I_knee, hexapod.py KNEE_INERTIA_FRACTION).
        foot friction: lateral_friction 1.0 on the tibia link; the ground also has 1.0 and Bullet
        multiplies the two, so mu = 1.0 (the gait speed is robust to mu in 0.2-1.5).
        swing joint (thorax -> coxa): vertical axis, fore/aft movement, +-pi/4 (coxaJointLimitH).
