@@ -179,9 +179,11 @@ def test_kernel_colab_cell_and_scale_switch():
         codes = [c for c in _cells(path) if c["cell_type"] == "code"]
         assert "import google.colab" in codes[0]["source"] and "try:" in codes[0]["source"], (
             f"{path.name}: the first code cell must be the Colab install cell")
-        switches = [c for c in codes if re.search(r"^PAPER_SCALE = False\b", c["source"], re.MULTILINE)]
+        switches = [c for c in codes if re.search(r'^(PAPER_SCALE = False\b|SCALE = "classroom")',
+                                                  c["source"], re.MULTILINE)]
         if path.name in ("03_pendulum.ipynb", "04_hexapod.ipynb", "05_beyond.ipynb"):
-            assert len(switches) == 1, f"{path.name}: one cell must set PAPER_SCALE = False"
+            assert len(switches) == 1, (f"{path.name}: one cell must set SCALE = \"classroom\" "
+                                        "(or PAPER_SCALE = False)")
 
 
 # ----------------------------------------------------------------------------------------------
