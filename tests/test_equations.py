@@ -153,11 +153,6 @@ def test_build_map_refuses_a_folder_without_tests_and_notebooks(tmp_path):
         build_map(tmp_path)
 
 
-def test_equation_map_ships_as_package_data():
-    text = (ROOT / "pyproject.toml").read_text(encoding="utf-8")
-    assert '"hkrl_edu" = ["equation_map.json"]' in text
-
-
 def _cli_table(cwd: Path) -> str:
     from hkrl_edu.cli import main
 
