@@ -34,7 +34,7 @@ GROUPS = {
 
 
 def _pendulum_loop(controller: str, B: int, steps: int):
-    from hkrl_edu.pendulum import PendulumSwingUpBatch
+    from hkrl_edu.pendulum_batch import PendulumSwingUpBatch
 
     cfg = PendulumConfig()
     env = PendulumSwingUpBatch(B, cfg.params())

@@ -48,7 +48,8 @@ from pathlib import Path
 import numpy as np
 import scipy
 
-from hkrl_edu.pendulum import PendulumParams, PendulumSwingUpBatch, simulate
+from hkrl_edu.pendulum import PendulumParams, simulate
+from hkrl_edu.pendulum_batch import PendulumSwingUpBatch
 
 ROOT = Path(__file__).resolve().parent.parent
 DT = 0.02
