@@ -726,14 +726,9 @@ def splice_section(path: Path, heading: str, section: list[str]) -> str:
 
 # ------------------------------------------------------------------------------------ main
 def machine() -> str:
-    cpu = platform.processor() or "unknown CPU"
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
+    from hkrl_edu.experiments.runner import machine_info
+
+    cpu = machine_info()["cpu"]
     from importlib.metadata import version
 
     return (f"{cpu}, {os.cpu_count()} logical CPUs; {platform.system()} {platform.release()}; "

@@ -57,14 +57,9 @@ P = PendulumParams()
 
 
 def machine() -> str:
-    cpu = platform.processor() or "unknown CPU"
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
+    from hkrl_edu.experiments.runner import machine_info
+
+    cpu = machine_info()["cpu"]
     try:
         import gymnasium
 

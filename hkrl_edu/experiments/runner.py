@@ -197,16 +197,23 @@ def _versions() -> dict:
         v["pybullet"] = version("pybullet")
     except Exception:  # pragma: no cover
         pass
-    v.update(_machine())
+    v.update(machine_info())
     return v
 
 
-def _machine() -> dict:
-    """The CPU and the SIMD extensions numpy dispatches to on it.
+def machine_info() -> dict:
+    """The CPU's model name and the SIMD extensions numpy dispatches to on it.
 
     Results are bitwise reproducible on one machine; on another CPU numpy's SIMD kernels (tanh,
     exp, ...) can differ in the last bit, and a long hexapod run amplifies that into other (equally
-    valid) trajectories within a few trials (docs/results.md, Fig. 4). So the metadata records it.
+    valid) trajectories within a few trials (docs/results.md, Fig. 4). So the metadata records it,
+    and the benchmarks name the machine with it.
+
+    Returns
+    -------
+    dict
+        ``"cpu"``: the ``model name`` of /proc/cpuinfo (Linux), else ``platform.processor()`` or
+        ``platform.machine()``; ``"numpy_simd"``: list of str, empty for a numpy older than 1.26.
     """
     cpu = platform.processor() or platform.machine()
     try:
@@ -222,6 +229,10 @@ def _machine() -> dict:
     except (TypeError, KeyError):  # pragma: no cover - an older numpy: not recorded
         simd = []
     return {"cpu": cpu, "numpy_simd": simd}
+
+
+#: The name the experiments' modules import (fig4's machine record).
+_machine = machine_info
 
 
 def _count_rows(path: Path) -> int:
@@ -392,10 +403,11 @@ def _part_lines(csv_path: Path, rows: dict) -> dict:
     with open(csv_path) as fh:
         next(fh, None)
         for line in fh:
+            fields = line.rstrip("\n").split(",")
+            if len(fields) != 4 or not line.endswith("\n"):
+                continue  # empty, or cut short by an interruption (always past the checkpoint)
             line = line.rstrip("\n")
-            if not line:
-                continue
-            idx = int(line.split(",")[1])
+            idx = int(fields[1])
             if idx in by_row and len(by_row[idx]) < rows[idx]["trial"]:
                 by_row[idx].append(line)
     for idx, lines in by_row.items():
