@@ -502,3 +502,17 @@ def test_cli_single_run_prints_no_interval(tmp_path, capsys):
                  "--out", str(tmp_path / "h"), "--set", "trial_duration=0.5"]) == 0
     out = capsys.readouterr().out
     assert "(n/a)" in out and "+- 0.000" not in out and "None" not in out
+
+
+def test_resume_ignores_a_csv_line_cut_short_by_an_interruption(tmp_path):
+    cfg = _tiny(controllers=("rl",), experiments=2, batch_size=2)
+    full = tmp_path / "full"
+    run_pendulum(cfg, full, progress=False)
+    part = tmp_path / "part"
+    prepare_out(part, False, False, "pendulum")
+    with pytest.raises(KeyboardInterrupt):
+        pendulum_job(cfg, "rl", 0, 2, str(part), False, stop_after_steps=150)
+    with open(part / "parts" / "rl_0-1.csv", "a") as fh:
+        fh.write("rl,1,")  # the process was killed in the middle of a line
+    run_pendulum(cfg, part, resume=True, progress=False)
+    assert (part / "pendulum.csv").read_text() == (full / "pendulum.csv").read_text()
