@@ -9,17 +9,13 @@ and returns the figure or axes, so a notebook may add to it.
 
 from __future__ import annotations
 
-import os
 from collections.abc import Callable, Mapping
 from pathlib import Path
 
 import numpy as np
 
-if not os.environ.get("DISPLAY") and "MPLBACKEND" not in os.environ:
-    import matplotlib
-
-    matplotlib.use("Agg")
-import matplotlib.pyplot as plt
+# pyplot as hkrl_edu.plotting sets it up (the one place that picks Agg when there is no display)
+from hkrl_edu.plotting import plt
 
 __all__ = [
     "autocorrelation",

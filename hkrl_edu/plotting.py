@@ -11,6 +11,9 @@ from pathlib import Path
 
 import numpy as np
 
+# The package's one backend choice (nbplots takes its pyplot from here): Agg when there is no
+# display and the user has not chosen a backend with MPLBACKEND (scripts, tests, CI, headless
+# notebooks), matplotlib's own choice otherwise.
 if not os.environ.get("DISPLAY") and "MPLBACKEND" not in os.environ:
     import matplotlib
 
