@@ -6,6 +6,7 @@ All are batch-first: they act on the last one or two axes and broadcast over the
 * :func:`mv`, :func:`affine`, :func:`solve`, :func:`eye`: batched linear algebra.
 * :func:`clip`, :func:`sech2`: element-wise helpers of the homeokinetic equations.
 * :func:`rate`: the check of a learning rate, cheap on the hot path.
+* :func:`row_mask`: the rows a reset or a trial start acts on (None, a boolean mask or indices).
 
 Only numpy's public API is used (``tests/test_structure.py`` checks the package for private numpy
 imports).
@@ -20,7 +21,7 @@ import numpy as np
 
 from hkrl_edu._validate import check_nonnegative
 
-__all__ = ["wrap_angle", "mv", "affine", "solve", "eye", "clip", "sech2", "rate"]
+__all__ = ["wrap_angle", "mv", "affine", "solve", "eye", "clip", "sech2", "rate", "row_mask"]
 
 
 def wrap_angle(theta):
@@ -80,3 +81,51 @@ def rate(name, value):
     if type(value) is float and 0.0 <= value < math.inf:
         return value
     return check_nonnegative(name, value)
+
+
+def row_mask(rows, batch_shape, name="rows"):
+    """The rows a reset or a trial start acts on, as a boolean mask of ``batch_shape``.
+
+    The one reading of a ``rows`` argument (the batched pendulum's reset, the learners'
+    ``reset_history``, the coloured noise's reset), with one set of error messages.
+
+    Parameters
+    ----------
+    rows : None, boolean array of shape ``batch_shape``, or 1-D integer index array
+        None selects every row. Indices run along the first batch axis, in
+        [-batch_shape[0], batch_shape[0] - 1] (negative ones count from the end); their order
+        and repeats do not matter.
+    batch_shape : tuple of int
+        The shape of the batch the rows belong to.
+    name : str
+        The parameter's name, for the error messages.
+
+    Returns
+    -------
+    numpy.ndarray of bool, shape ``batch_shape``
+        True in the rows selected. A boolean ``rows`` is returned as given (not copied): read it,
+        do not write to it.
+
+    Raises
+    ------
+    ValueError
+        For a boolean mask of another shape, indices out of range, or anything else.
+    """
+    batch_shape = tuple(batch_shape)
+    if rows is None:
+        return np.ones(batch_shape, dtype=bool)
+    arr = np.asarray(rows)
+    if arr.dtype == bool:
+        if arr.shape != batch_shape:
+            raise ValueError(f"{name} must be a boolean mask of shape {batch_shape}, "
+                             f"got shape {arr.shape}")
+        return arr
+    if arr.ndim != 1 or not batch_shape or (arr.size and arr.dtype.kind not in "iu"):
+        raise ValueError(f"{name} must be None, a boolean mask of shape {batch_shape} or a 1-D "
+                         f"integer index array along the first batch axis, got {rows!r}")
+    size = batch_shape[0]
+    if arr.size and (arr.min() < -size or arr.max() >= size):
+        raise ValueError(f"{name} must be indices in [-{size}, {size - 1}], got {rows!r}")
+    mask = np.zeros(batch_shape, dtype=bool)
+    mask[arr.astype(np.intp)] = True
+    return mask

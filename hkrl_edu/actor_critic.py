@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from hkrl_edu._numerics import row_mask
 from hkrl_edu._validate import as_finite, check_nonnegative, check_positive
 from hkrl_edu.equations import equation
 from hkrl_edu.ngnet import Grid, features, ngnet
@@ -370,14 +371,13 @@ class ActorCritic:
         return u
 
     def reset_history(self, rows=None):
-        """Forget the previous step (trial start): no TD update spans two trials."""
-        if rows is None:
-            self.valid[...] = False
-            rows_mask = np.ones(self.batch_shape, dtype=bool)
-        else:
-            rows_mask = np.zeros(self.batch_shape, dtype=bool)
-            rows_mask[rows] = True
-            self.valid[rows_mask] = False
+        """Forget the previous step (trial start): no TD update spans two trials.
+
+        ``rows``: None (all), a boolean mask of batch_shape or indices along the first batch axis
+        (:func:`~hkrl_edu._numerics.row_mask`).
+        """
+        rows_mask = row_mask(rows, self.batch_shape)
+        self.valid[rows_mask] = False
         if self.kappa is not None:
             self.e_V[rows_mask] = 0.0
             self.e_A[rows_mask] = 0.0

@@ -15,7 +15,7 @@ import warnings
 
 import numpy as np
 
-from hkrl_edu._numerics import affine, clip
+from hkrl_edu._numerics import affine, clip, row_mask
 from hkrl_edu._validate import as_finite, check_int
 from hkrl_edu.hk_params import (
     EXACT_C_BOUND,
@@ -429,39 +429,12 @@ class HomeokineticController:
         Parameters
         ----------
         rows : None, boolean array of batch_shape, or integer index array along the first batch axis
-            Rows to reset; None resets all.
+            Rows to reset; None resets all (:func:`~hkrl_edu._numerics.row_mask`).
         """
-        paper = self.timing == "paper"
-        if rows is None:
-            self.valid = np.zeros(self.batch_shape, dtype=bool)
-            if paper:
-                self.valid2 = np.zeros(self.batch_shape, dtype=bool)
-            return
-        arr = np.asarray(rows)
-        if arr.dtype == bool:
-            if arr.shape != self.batch_shape:
-                raise ValueError(
-                    f"rows must be a boolean array of shape {self.batch_shape}, got shape {arr.shape}"
-                )
-            self.valid = self.valid & ~arr
-            if paper:
-                self.valid2 = self.valid2 & ~arr
-            return
-        if not np.issubdtype(arr.dtype, np.integer) or arr.ndim > 1 or not self.batch_shape:
-            raise ValueError(
-                f"rows must be None, a boolean mask of shape {self.batch_shape} or a 1-D integer "
-                f"index array along the first batch axis, got {rows!r}"
-            )
-        size = self.batch_shape[0]
-        if arr.size and (arr.min() < -size or arr.max() >= size):
-            raise ValueError(f"rows must be indices in [-{size}, {size - 1}], got {rows!r}")
-        valid = self.valid.copy()
-        valid[arr] = False
-        self.valid = valid
-        if paper:
-            valid2 = self.valid2.copy()
-            valid2[arr] = False
-            self.valid2 = valid2
+        keep = ~row_mask(rows, self.batch_shape)
+        self.valid = self.valid & keep
+        if self.timing == "paper":
+            self.valid2 = self.valid2 & keep
 
     def _state_keys(self):
         return _STATE_KEYS + _PAPER_STATE_KEYS if self.timing == "paper" else _STATE_KEYS

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from hkrl_edu._numerics import row_mask
 from hkrl_edu._validate import as_finite, check_positive
 from hkrl_edu.equations import equation
 
@@ -80,13 +81,14 @@ class ColouredNoise:
     def reset(self, rng: np.random.Generator | None = None, rows=None, *, N=None) -> np.ndarray:
         """Draw ``value`` (or the given rows of it) from the stationary N(0, 1).
 
-        The standard-normal draws come from ``N`` (the full shape, or the rows' shape) if given,
-        else from ``rng``.
+        ``rows`` selects along the first axis: None (all), a boolean mask or indices
+        (:func:`~hkrl_edu._numerics.row_mask`). The standard-normal draws come from ``N`` (the
+        full shape, or the rows' shape, in increasing row order) if given, else from ``rng``.
         """
         if rows is None:
             self.value = self._draws("N", N, rng, self.shape)
         else:
-            idx = np.flatnonzero(np.asarray(rows)) if np.asarray(rows).dtype == bool else rows
+            idx = np.flatnonzero(row_mask(rows, self.shape[:1]))
             self.value[idx] = self._draws("N", N, rng, (len(idx),) + self.shape[1:])
         return self.value
 

@@ -13,7 +13,7 @@ import numpy as np
 
 from hkrl_edu._dop853 import integrate
 from hkrl_edu._gymcompat import whole_steps
-from hkrl_edu._numerics import wrap_angle
+from hkrl_edu._numerics import row_mask, wrap_angle
 from hkrl_edu._validate import as_finite, check_int, check_positive
 from hkrl_edu.pendulum import (
     _DEFAULT_PARAMS,
@@ -135,22 +135,6 @@ class PendulumSwingUpBatch:
         """The observation of every row, (n, 2) float64: ``[wrap(theta) in [-pi, pi), omega]``."""
         return np.stack([wrap_angle(self._y[0]), self._y[1]], axis=1)
 
-    def _rows(self, rows) -> np.ndarray:
-        if rows is None:
-            return np.arange(self.n)
-        r = np.asarray(rows)
-        if r.dtype == bool:
-            if r.shape != (self.n,):
-                raise ValueError(f"rows as a boolean mask must have shape ({self.n},), "
-                                 f"got {r.shape}")
-            return np.flatnonzero(r)
-        if r.dtype.kind not in "iu" or r.ndim > 1:
-            raise ValueError(f"rows must be None, a boolean mask or an index array, got {rows!r}")
-        r = r.reshape(-1)
-        if r.size and (r.min() < -self.n or r.max() >= self.n):
-            raise ValueError(f"rows must be indices in [0, {self.n}), got {rows!r}")
-        return np.unique(r % self.n)
-
     def reset(self, rngs, rows=None, *, state=None) -> np.ndarray:
         """Start a new trial in the given rows; return the observation of **all** rows, (n, 2).
 
@@ -161,11 +145,11 @@ class PendulumSwingUpBatch:
             a row's trials do not depend on the batch composition).  A single Generator is used
             for the reset rows in increasing row order.  May be None when ``state`` is given.
         rows : None, boolean mask (n,) or index array
-            The rows to reset; None resets all.
+            The rows to reset; None resets all (:func:`~hkrl_edu._numerics.row_mask`).
         state : array_like (len(rows), 2), optional
             Start states to use instead of the random draw (for tests and demonstrations).
         """
-        idx = self._rows(rows)
+        idx = np.flatnonzero(row_mask(rows, (self.n,)))
         if state is not None:
             s = as_finite("state", state, shape_tail=(2,)).reshape(-1, 2)
             if s.shape[0] not in (1, idx.size):
