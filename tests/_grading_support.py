@@ -8,10 +8,10 @@ import textwrap
 from pathlib import Path
 
 import nbformat
+from conftest import ROOT
 
 from hkrl_edu.equations import EQUATIONS
 
-ROOT = Path(__file__).resolve().parent.parent
 NOTEBOOKS = ROOT / "notebooks"
 
 # Independent, student-style solutions of every exercise (plain numpy, written from the

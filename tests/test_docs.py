@@ -17,8 +17,8 @@ import re
 from pathlib import Path
 
 import pytest
+from conftest import ROOT
 
-ROOT = Path(__file__).resolve().parent.parent
 REGENERATE = "hkrl-edu equations --update-map && hkrl-edu equations --markdown > docs/equations.md"
 
 

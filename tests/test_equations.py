@@ -12,6 +12,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from conftest import ROOT
 
 from hkrl_edu import equations
 from hkrl_edu.equations import (
@@ -24,7 +25,6 @@ from hkrl_edu.equations import (
     show,
 )
 
-ROOT = Path(__file__).resolve().parent.parent
 SECTION2 = {"1", "2", "3", "4", "11", "12", "s", "sigma", "noise"}
 
 

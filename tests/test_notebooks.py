@@ -21,10 +21,10 @@ import time
 from pathlib import Path
 
 import pytest
+from conftest import ROOT
 
 from hkrl_edu.equations import EQUATIONS, find_sections
 
-ROOT = Path(__file__).resolve().parent.parent
 NB_DIR = ROOT / "notebooks"
 NOTEBOOKS = sorted(NB_DIR.glob("*.ipynb"))
 EXPECTED = [

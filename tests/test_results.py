@@ -5,10 +5,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import ROOT
 
 from hkrl_edu.experiments import PendulumConfig, load_csv, summarise_pendulum
 
-ROOT = Path(__file__).resolve().parent.parent
 RUN = ROOT / "results" / "fig2"
 
 

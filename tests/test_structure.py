@@ -6,7 +6,8 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parent.parent
+from conftest import ROOT
+
 PACKAGE = ROOT / "hkrl_edu"
 
 
@@ -58,18 +59,13 @@ MODULE_EXCEPTIONS = {
     "hkrl_edu/pendulum.py": (550, "params, simulate, closed forms and the env read top to bottom as "
                                   "Gymnasium's pendulum.py; about half is docstrings; the stepper, "
                                   "the batched task and the drawing are out already"),
-    "hkrl_edu/hk_controller.py": (530, "the controller reads whole: __init__, the pseudocode _learn, "
-                                       "step, trial starts, divergence reports, checkpoints; its "
-                                       "parameters and safeguards are out in hk_params.py"),
 }
-#: Not measured while another piece of work rewrites them (issue 14).
-NOT_MEASURED = ("hkrl_edu/hexapod.py", "hkrl_edu/grading/")
+#: Not measured while another piece of work rewrites it (issue 14).
+NOT_MEASURED = ("hkrl_edu/hexapod.py",)
 
 #: No function or method over this many lines, its docstring included, unless named below.
 MAX_FUNCTION_LINES = 80
 FUNCTION_EXCEPTIONS = {
-    "hkrl_edu/experiments/fig4.py::hexapod_job": "the hexapod job's trial loop with its checkpoint "
-                                                 "and resume reads as one protocol",
     "hkrl_edu/cli.py::build_parser": "one argparse table of every sub-command and option",
 }
 

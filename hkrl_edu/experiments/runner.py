@@ -202,18 +202,12 @@ def _versions() -> dict:
 
 
 def machine_info() -> dict:
-    """The CPU's model name and the SIMD extensions numpy dispatches to on it.
+    """``{"cpu": model name, "numpy_simd": [the SIMD extensions numpy dispatches to]}``.
 
     Results are bitwise reproducible on one machine; on another CPU numpy's SIMD kernels (tanh,
     exp, ...) can differ in the last bit, and a long hexapod run amplifies that into other (equally
-    valid) trajectories within a few trials (docs/results.md, Fig. 4). So the metadata records it,
-    and the benchmarks name the machine with it.
-
-    Returns
-    -------
-    dict
-        ``"cpu"``: the ``model name`` of /proc/cpuinfo (Linux), else ``platform.processor()`` or
-        ``platform.machine()``; ``"numpy_simd"``: list of str, empty for a numpy older than 1.26.
+    valid) trajectories within a few trials (docs/results.md, Fig. 4). So the metadata records it;
+    the benchmarks name the machine with it.
     """
     cpu = platform.processor() or platform.machine()
     try:
@@ -231,8 +225,7 @@ def machine_info() -> dict:
     return {"cpu": cpu, "numpy_simd": simd}
 
 
-#: The name the experiments' modules import (fig4's machine record).
-_machine = machine_info
+_machine = machine_info  # the name fig4.py imports
 
 
 def _count_rows(path: Path) -> int:
