@@ -12,6 +12,7 @@ The results of experiment e (run r) are a function of the configuration, the see
 """
 
 from hkrl_edu.agents import CONTROLLERS
+from hkrl_edu.experiments.checkpoints import checkpoint_rows
 from hkrl_edu.experiments.fig2 import PendulumConfig, pendulum_job, run_pendulum, summarise_pendulum
 from hkrl_edu.experiments.fig4 import (
     HexapodConfig,
@@ -21,7 +22,6 @@ from hkrl_edu.experiments.fig4 import (
     trial_seed,
 )
 from hkrl_edu.experiments.runner import (
-    checkpoint_rows,
     config_from_overrides,
     load_csv,
     prepare_out,

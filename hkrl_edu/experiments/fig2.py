@@ -13,6 +13,7 @@ import numpy as np
 from hkrl_edu._streams import row_seed
 from hkrl_edu.actor_critic import ActorCriticParams
 from hkrl_edu.agents import CONTROLLERS, Learner, PendulumSensors
+from hkrl_edu.experiments.checkpoints import read_row_checkpoints, restore_rows, save_rows
 from hkrl_edu.experiments.runner import (
     _check_controllers,
     _check_resume_config,
@@ -28,11 +29,7 @@ from hkrl_edu.experiments.runner import (
     load_csv,
     merge_parts,
     prepare_out,
-    read_row_checkpoints,
     run_jobs,
-    slice_row,
-    stack_rows,
-    write_row_checkpoint,
 )
 from hkrl_edu.experiments.stats import t_interval
 from hkrl_edu.hk_controller import HomeokineticParams
@@ -162,8 +159,8 @@ def pendulum_job(cfg: PendulumConfig, controller: str, start: int, size: int, ou
 
     Returns the CSV part's path. Each experiment's numbers depend only on the configuration, the
     seed and its index (not on ``size``): its start angles, its learner streams and its state are
-    its own. The checkpoint holds every row's state separately (with the CSV lines of its finished
-    trials), so ``--resume`` continues a run whatever ``batch_size`` it is given.
+    its own. The checkpoint holds every row's state separately (its finished trials are its lines
+    in the CSV part), so ``--resume`` continues a run whatever ``batch_size`` it is given.
 
     ``stop_after_steps`` interrupts the job (``KeyboardInterrupt``) after that many control steps,
     right after a checkpoint; the tests use it to stand in for a killed run.
@@ -180,36 +177,27 @@ def pendulum_job(cfg: PendulumConfig, controller: str, start: int, size: int, ou
     # a fresh start for every row; rows with a checkpoint then take their saved state
     trial = np.zeros(size, dtype=int)
     progress = np.zeros(size, dtype=np.int64)  # each row's control steps so far
-    lines = [[] for _ in index]
     obs = env.reset(resets)
     learner.start_trial()
     u = learner.step(obs, np.zeros(size), learn=False, learn_probe=False)
+
+    def restore(i, row):
+        _set_pendulum_env_row(env, i, row["env"])
+        _set_rng_state(resets[i], row["reset_rng"])
+        trial[i], u[i], progress[i] = row["trial"], row["u"], row["progress"]
+
     saved = read_row_checkpoints(Path(out) / "parts", controller) if resume else {}
-    if any(e in saved for e in index):
-        state = learner.get_state()
-        rows = [slice_row(state, i) for i in range(size)]
-        for i, e in enumerate(index):
-            if e in saved:
-                row = saved[e]
-                rows[i] = row["learner"]
-                _set_pendulum_env_row(env, i, row["env"])
-                _set_rng_state(resets[i], row["reset_rng"])
-                trial[i], u[i], progress[i] = row["trial"], row["u"], row["progress"]
-                lines[i] = list(row["lines"])
-        learner.set_state(stack_rows(rows))
-    if np.all(trial >= cfg.trials):
-        _restart_part(part_path, PENDULUM_HEADER, [ln for rl in lines for ln in rl]).close()
-        return str(part_path)
+    lines = restore_rows(learner, saved, index, restore)
     csv = _restart_part(part_path, PENDULUM_HEADER, [ln for rl in lines for ln in rl])
+    if np.all(trial >= cfg.trials):
+        csv.close()
+        return str(part_path)
 
     def checkpoint():
         csv.flush()
-        state = learner.get_state()
-        write_row_checkpoint(ckpt_path, {
-            e: {"progress": int(progress[i]), "trial": int(trial[i]), "u": u[i].copy(),
-                "learner": slice_row(state, i),
-                "env": _pendulum_env_rows(env, i), "reset_rng": _rng_state(resets[i])}
-            for i, e in enumerate(index)})
+        save_rows(ckpt_path, learner, index, lambda i: {
+            "progress": int(progress[i]), "trial": int(trial[i]), "u": u[i].copy(),
+            "env": _pendulum_env_rows(env, i), "reset_rng": _rng_state(resets[i])})
 
     steps = 0
     try:

@@ -14,6 +14,7 @@ import numpy as np
 from hkrl_edu._streams import row_seed
 from hkrl_edu.actor_critic import ActorCriticParams
 from hkrl_edu.agents import CONTROLLERS, Learner
+from hkrl_edu.experiments.checkpoints import read_row_checkpoints, restore_rows, save_rows
 from hkrl_edu.experiments.runner import (
     _check_controllers,
     _check_resume_config,
@@ -28,11 +29,7 @@ from hkrl_edu.experiments.runner import (
     load_csv,
     merge_parts,
     prepare_out,
-    read_row_checkpoints,
     run_jobs,
-    slice_row,
-    stack_rows,
-    write_row_checkpoint,
 )
 from hkrl_edu.experiments.stats import fig4_test, occupancy_entropy, t_interval
 from hkrl_edu.hk_controller import HomeokineticParams
@@ -166,103 +163,113 @@ def hexapod_job(cfg: HexapodConfig, controller: str, start: int, size: int, out:
     own learner row and stream, and its trials start from ``env.reset(seed=trial_seed(...))``, which
     is bitwise independent of the env's history: a run's numbers do not depend on the runs it
     shares the batch with, and a resumed run equals an uninterrupted one. Checkpoints, at trial
-    boundaries, hold each run's learner row, occupancy counts and CSV lines separately, so a run
-    may resume with another ``batch_size``. With ``no_restart`` the robot is never reset, so a
-    resume cannot be exact and is refused.
+    boundaries, hold each run's learner row and occupancy counts separately (its finished trials
+    are its lines in the CSV part), so a run may resume with another ``batch_size``. With
+    ``no_restart`` the robot is never reset, so a resume cannot be exact and is refused.
     """
     part_path, ckpt_path = _job_part(out, controller, start, size)
     cid = CONTROLLERS.index(controller)
     runs = list(range(start, start + size))
     learner = cfg.learner(controller, size, seeds=[row_seed(cfg.seed, r, cid) for r in runs])
-    grid = learner.ac.grid
-    counts = np.zeros((size, 12, grid.size), dtype=np.int64)
-    trial = np.zeros(size, dtype=int)  # each run's finished trials
-    lines = [[] for _ in runs]
     saved = read_row_checkpoints(Path(out) / "parts", controller) if resume else {}
     if saved and cfg.no_restart and any(r in saved for r in runs):
         raise ValueError("--resume is not possible with --no-restart (the robot's state "
                          "between trials is not checkpointed); start again with --force")
-    envs = []
+    job = _HexapodJob(cfg, controller, runs, learner)
     try:
-        envs = [cfg.env() for _ in runs]
-        obs = np.stack([env.reset(seed=trial_seed(cfg.seed, r, 0))[0].astype(float)
-                        for env, r in zip(envs, runs)])
-        learner.start_trial()
-        u = learner.step(obs, np.zeros(size), learn=False, learn_probe=False)
-        if any(r in saved for r in runs):
-            state = learner.get_state()
-            rows = [slice_row(state, i) for i in range(size)]
-            for i, r in enumerate(runs):
-                if r in saved:
-                    row = saved[r]
-                    rows[i] = row["learner"]
-                    trial[i], u[i], counts[i] = row["trial"], row["u"], row["counts"]
-                    lines[i] = list(row["lines"])
-                    # the trial to continue: u was chosen on its first observation
-                    if trial[i] < cfg.trials:
-                        envs[i].reset(seed=trial_seed(cfg.seed, r, int(trial[i])))
-            learner.set_state(stack_rows(rows))
-        csv = _restart_part(part_path, HEXAPOD_HEADER, [ln for rl in lines for ln in rl])
-    except BaseException:
-        for env in envs:
-            env.close()
-        raise
-
-    def checkpoint():
-        # at a trial boundary: the learner has already chosen each new trial's first command u
-        csv.flush()
-        state = learner.get_state()
-        write_row_checkpoint(ckpt_path, {
-            r: {"progress": int(trial[i]), "trial": int(trial[i]), "u": u[i].copy(),
-                "learner": slice_row(state, i),
-                "counts": counts[i].copy()}
-            for i, r in enumerate(runs)})
-
-    idx12 = np.arange(12)
-    cells = _occupancy_cells(grid)
-    rewards = np.zeros(size)
-    done_here = 0
-    try:
-        while np.any(trial < cfg.trials):
-            _check_stop()
-            truncated = np.zeros(size, dtype=bool)
-            while not truncated.any():
-                for i, env in enumerate(envs):
-                    o, rewards[i], _, truncated[i], info = env.step(u[i])
-                    obs[i] = o
-                    if truncated[i]:
-                        speed = info["mean_speed"]
-                        if trial[i] < cfg.trials:
-                            line = f"{controller},{runs[i]},{trial[i] + 1},{speed:.6f}"
-                            csv.write(line)
-                            lines[i].append(line)
-                x = learner.sensors.net_input(obs)
-                for i in np.flatnonzero(trial < cfg.trials):
-                    counts[i, idx12, _occupancy_index(x[i], grid, cells)] += 1
-                new = obs_new = None
-                if truncated.any():
-                    if not truncated.all():
-                        raise RuntimeError("the runs of a batch must end their trials together")
-                    trial += 1
-                    # the next trial (with no_restart the env keeps the robot where it is and
-                    # only starts a new 20 s window; the learner then starts no new trial)
-                    obs_new = np.stack([
-                        env.reset(seed=trial_seed(cfg.seed, r, int(k)))[0].astype(float)
-                        for env, r, k in zip(envs, runs, trial)])
-                    new = None if cfg.no_restart else np.ones(size, dtype=bool)
-                u = learner.step(obs, rewards.copy(), new_trial=new, obs_new=obs_new)
-            done_here += 1
-            if done_here % cfg.checkpoint_trials == 0 or np.all(trial >= cfg.trials):
-                checkpoint()
-                if stop_after_trials is not None and done_here >= stop_after_trials:
-                    raise KeyboardInterrupt(f"stopped after {done_here} trials (test)")
+        job.start(saved)
+        csv = _restart_part(part_path, HEXAPOD_HEADER, [ln for rl in job.lines for ln in rl])
+        try:
+            done_here = 0
+            while np.any(job.trial < cfg.trials):
+                _check_stop()
+                job.run_trial(csv)
+                done_here += 1
+                if done_here % cfg.checkpoint_trials == 0 or np.all(job.trial >= cfg.trials):
+                    csv.flush()
+                    job.checkpoint(ckpt_path)
+                    if stop_after_trials is not None and done_here >= stop_after_trials:
+                        raise KeyboardInterrupt(f"stopped after {done_here} trials (test)")
+        finally:
+            csv.close()
     finally:
-        csv.close()
-        for env in envs:
-            env.close()
+        job.close()
     for i, r in enumerate(runs):
-        np.save(Path(out) / "parts" / f"{controller}_{r}.occupancy.npy", counts[i])
+        np.save(Path(out) / "parts" / f"{controller}_{r}.occupancy.npy", job.counts[i])
     return str(part_path)
+
+
+class _HexapodJob:
+    """The state of one batched hexapod job: envs (one client per run), learner, counters."""
+
+    def __init__(self, cfg: HexapodConfig, controller: str, runs: list, learner: Learner):
+        self.cfg, self.controller, self.runs, self.learner = cfg, controller, runs, learner
+        size = len(runs)
+        self.grid = learner.ac.grid
+        self.cells = _occupancy_cells(self.grid)
+        self.counts = np.zeros((size, 12, self.grid.size), dtype=np.int64)
+        self.trial = np.zeros(size, dtype=int)  # each run's finished trials
+        self.rewards = np.zeros(size)
+        self.envs = []
+
+    def start(self, saved: dict) -> None:
+        """Every run's first trial, then the saved state of the runs that have one."""
+        cfg, runs, size = self.cfg, self.runs, len(self.runs)
+        self.envs = [cfg.env() for _ in runs]
+        self.obs = np.stack([env.reset(seed=trial_seed(cfg.seed, r, 0))[0].astype(float)
+                             for env, r in zip(self.envs, runs)])
+        self.learner.start_trial()
+        self.u = self.learner.step(self.obs, np.zeros(size), learn=False, learn_probe=False)
+
+        def restore(i, row):
+            self.trial[i], self.u[i], self.counts[i] = row["trial"], row["u"], row["counts"]
+            if self.trial[i] < cfg.trials:  # the trial to continue: u was chosen on its start
+                self.envs[i].reset(seed=trial_seed(cfg.seed, runs[i], int(self.trial[i])))
+
+        self.lines = restore_rows(self.learner, saved, runs, restore)
+
+    def run_trial(self, csv) -> None:
+        """One trial of every run: control steps until the trials end, then the next trial's start.
+
+        The learner learns from every transition, the last one included, and chooses the first
+        command of the next trial on its first observation (no update spans two trials).
+        """
+        cfg, envs, obs, learner = self.cfg, self.envs, self.obs, self.learner
+        idx12 = np.arange(12)
+        truncated = np.zeros(len(envs), dtype=bool)
+        while True:
+            for i, env in enumerate(envs):
+                o, self.rewards[i], _, truncated[i], info = env.step(self.u[i])
+                obs[i] = o
+                if truncated[i] and self.trial[i] < cfg.trials:
+                    line = f"{self.controller},{self.runs[i]},{self.trial[i] + 1},{info['mean_speed']:.6f}"
+                    csv.write(line)
+                    self.lines[i].append(line)
+            x = learner.sensors.net_input(obs)
+            for i in np.flatnonzero(self.trial < cfg.trials):
+                self.counts[i, idx12, _occupancy_index(x[i], self.grid, self.cells)] += 1
+            if truncated.any():
+                break
+            self.u = learner.step(obs, self.rewards.copy())
+        if not truncated.all():
+            raise RuntimeError("the runs of a batch must end their trials together")
+        self.trial += 1
+        # the next trial (with no_restart the env keeps the robot where it is and only starts a
+        # new 20 s window; the learner then starts no new trial)
+        obs_new = np.stack([env.reset(seed=trial_seed(cfg.seed, r, int(k)))[0].astype(float)
+                            for env, r, k in zip(envs, self.runs, self.trial)])
+        new = None if cfg.no_restart else np.ones(len(envs), dtype=bool)
+        self.u = learner.step(obs, self.rewards.copy(), new_trial=new, obs_new=obs_new)
+
+    def checkpoint(self, path: Path) -> None:
+        # at a trial boundary: the learner has already chosen each new trial's first command u
+        save_rows(path, self.learner, self.runs, lambda i: {
+            "progress": int(self.trial[i]), "trial": int(self.trial[i]), "u": self.u[i].copy(),
+            "counts": self.counts[i].copy()})
+
+    def close(self) -> None:
+        for env in self.envs:
+            env.close()
 
 
 def run_hexapod(cfg: HexapodConfig, out, *, executor=None, workers: int = 1, resume: bool = False,

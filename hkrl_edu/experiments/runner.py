@@ -25,7 +25,6 @@ import concurrent.futures as cf
 import dataclasses
 import json
 import os
-import pickle
 import platform
 import shutil
 import sys
@@ -357,96 +356,6 @@ def load_csv(path) -> dict:
                 arr[i, t - 1] = v
         out[c] = arr
     return out
-
-
-# ==============================================================================================
-# row checkpoints: a job's state kept per experiment/run, so that --resume works with any batching
-# ==============================================================================================
-def slice_row(tree, i: int):
-    """Row ``i`` of a state tree (dicts and lists of arrays, every array and list batch-first)."""
-    if isinstance(tree, dict):
-        return {k: slice_row(v, i) for k, v in tree.items()}
-    if isinstance(tree, list):
-        return tree[i:i + 1]  # a list of per-row objects stays a list (of one)
-    return np.array(tree[i], copy=True)
-
-
-def stack_rows(rows: list):
-    """The inverse of :func:`slice_row`: a batch state tree from a list of row trees."""
-    first = rows[0]
-    if isinstance(first, dict):
-        return {k: stack_rows([r[k] for r in rows]) for k in first}
-    if isinstance(first, list):
-        return [obj for r in rows for obj in r]  # per-row objects (generator states)
-    return np.stack([np.asarray(r) for r in rows])
-
-
-def write_row_checkpoint(path: Path, rows: dict) -> None:
-    """Write ``{index: row state}`` atomically (one file per job, beside its CSV part).
-
-    A row's finished trials are not repeated here: they are the first ``row["trial"]`` lines of
-    that row in the job's CSV part, which is flushed before the checkpoint is written.
-    """
-    atomic_write(path, pickle.dumps({"rows": rows}, protocol=pickle.HIGHEST_PROTOCOL))
-
-
-def _part_lines(csv_path: Path, rows: dict) -> dict:
-    """Each row's first ``trial`` lines in a CSV part (lines past the checkpoint are dropped)."""
-    by_row = {idx: [] for idx in rows}
-    with open(csv_path) as fh:
-        next(fh, None)
-        for line in fh:
-            fields = line.rstrip("\n").split(",")
-            if len(fields) != 4 or not line.endswith("\n"):
-                continue  # empty, or cut short by an interruption (always past the checkpoint)
-            line = line.rstrip("\n")
-            idx = int(fields[1])
-            if idx in by_row and len(by_row[idx]) < rows[idx]["trial"]:
-                by_row[idx].append(line)
-    for idx, lines in by_row.items():
-        if len(lines) != rows[idx]["trial"]:
-            raise ValueError(f"{csv_path} holds {len(lines)} finished trials of row {idx}, its "
-                             f"checkpoint {rows[idx]['trial']}: the part and checkpoint disagree")
-    return by_row
-
-
-def read_row_checkpoints(parts: Path, controller: str) -> dict:
-    """Every row state of ``controller`` found in ``parts/<controller>_*.ckpt``, by index, each
-    with ``lines``: the CSV lines of its finished trials.
-
-    A row saved by several files (the run was resumed with another batch_size) is taken from the
-    most advanced one (largest ``progress``), which continues the others.
-    """
-    best = {}
-    for f in sorted(Path(parts).glob(f"{controller}_*.ckpt")):
-        rows = pickle.loads(f.read_bytes()).get("rows", {})
-        lines = _part_lines(f.with_suffix(".csv"), rows)
-        for idx, row in rows.items():
-            if idx not in best or row["progress"] > best[idx]["progress"]:
-                best[idx] = dict(row, lines=lines[idx])
-    return best
-
-
-def checkpoint_rows(path) -> dict:
-    """The rows of a job checkpoint ``parts/<job>.ckpt``, by experiment/run index.
-
-    Each row holds ``trial`` (finished trials), ``values`` (the metric of each finished trial, in
-    order, as the CSV has it), ``learner`` (that row's learner state) and, for the hexapod,
-    ``counts`` (occupancy). Reads both this format and the one-run-per-file checkpoints of runs
-    made before batch-invariant jobs (their CSV part is read up to the checkpoint's offset).
-    """
-    path = Path(path)
-    ck = pickle.loads(path.read_bytes())
-    if "rows" in ck:
-        lines = _part_lines(path.with_suffix(".csv"), ck["rows"])
-        return {idx: dict(row, values=[float(ln.split(",")[3]) for ln in lines[idx]])
-                for idx, row in ck["rows"].items()}
-    with open(path.with_suffix(".csv"), "rb") as fh:  # the earlier format: one run per file
-        text = fh.read(ck["csv_offset"]).decode()
-    values = [float(line.split(",")[3]) for line in text.strip().splitlines()[1:]]
-    index = int(path.stem.rsplit("_", 1)[1])
-    return {index: {"trial": ck.get("trial", len(values)), "values": values,
-                    "learner": ck.get("learner"), "counts": ck.get("counts")}}
 
 
 def batch_ranges(n: int, batch_size: int) -> list:

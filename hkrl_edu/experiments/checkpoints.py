@@ -1,0 +1,133 @@
+"""Row checkpoints: a job's state kept per experiment/run, so that --resume works with any batching.
+
+A job checkpoint ``parts/<controller>_<first>-<last>.ckpt`` holds ``{"rows": {index: row}}``: each
+row's learner state (batch-first, one row), its progress and what the job keeps beside the learner
+(the pendulum's env row and start-angle generator, the hexapod's occupancy counts). A row's
+finished trials are its lines in the job's CSV part, flushed before the checkpoint is written.
+"""
+
+from __future__ import annotations
+
+import pickle
+from pathlib import Path
+
+import numpy as np
+
+from hkrl_edu.experiments.runner import atomic_write
+
+__all__ = ["slice_row", "stack_rows", "write_row_checkpoint", "read_row_checkpoints",
+           "restore_rows", "save_rows", "checkpoint_rows"]
+
+
+def slice_row(tree, i: int):
+    """Row ``i`` of a state tree (dicts and lists of arrays, every array and list batch-first)."""
+    if isinstance(tree, dict):
+        return {k: slice_row(v, i) for k, v in tree.items()}
+    if isinstance(tree, list):
+        return tree[i:i + 1]  # a list of per-row objects stays a list (of one)
+    return np.array(tree[i], copy=True)
+
+
+def stack_rows(rows: list):
+    """The inverse of :func:`slice_row`: a batch state tree from a list of row trees."""
+    first = rows[0]
+    if isinstance(first, dict):
+        return {k: stack_rows([r[k] for r in rows]) for k in first}
+    if isinstance(first, list):
+        return [obj for r in rows for obj in r]  # per-row objects (generator states)
+    return np.stack([np.asarray(r) for r in rows])
+
+
+def write_row_checkpoint(path: Path, rows: dict) -> None:
+    """Write ``{index: row state}`` atomically (one file per job, beside its CSV part).
+
+    A row's finished trials are not repeated here: they are the first ``row["trial"]`` lines of
+    that row in the job's CSV part, which is flushed before the checkpoint is written.
+    """
+    atomic_write(path, pickle.dumps({"rows": rows}, protocol=pickle.HIGHEST_PROTOCOL))
+
+
+def _part_lines(csv_path: Path, rows: dict) -> dict:
+    """Each row's first ``trial`` lines in a CSV part (lines past the checkpoint are dropped)."""
+    by_row = {idx: [] for idx in rows}
+    with open(csv_path) as fh:
+        next(fh, None)
+        for line in fh:
+            fields = line.rstrip("\n").split(",")
+            if len(fields) != 4 or not line.endswith("\n"):
+                continue  # empty, or cut short by an interruption (always past the checkpoint)
+            line = line.rstrip("\n")
+            idx = int(fields[1])
+            if idx in by_row and len(by_row[idx]) < rows[idx]["trial"]:
+                by_row[idx].append(line)
+    for idx, lines in by_row.items():
+        if len(lines) != rows[idx]["trial"]:
+            raise ValueError(f"{csv_path} holds {len(lines)} finished trials of row {idx}, its "
+                             f"checkpoint {rows[idx]['trial']}: the part and checkpoint disagree")
+    return by_row
+
+
+def read_row_checkpoints(parts: Path, controller: str) -> dict:
+    """Every row state of ``controller`` found in ``parts/<controller>_*.ckpt``, by index, each
+    with ``lines``: the CSV lines of its finished trials.
+
+    A row saved by several files (the run was resumed with another batch_size) is taken from the
+    most advanced one (largest ``progress``), which continues the others.
+    """
+    best = {}
+    for f in sorted(Path(parts).glob(f"{controller}_*.ckpt")):
+        rows = pickle.loads(f.read_bytes()).get("rows", {})
+        lines = _part_lines(f.with_suffix(".csv"), rows)
+        for idx, row in rows.items():
+            if idx not in best or row["progress"] > best[idx]["progress"]:
+                best[idx] = dict(row, lines=lines[idx])
+    return best
+
+
+def restore_rows(learner, saved: dict, index: list, restore) -> list:
+    """Give the rows of ``index`` found in ``saved`` (:func:`read_row_checkpoints`) their state.
+
+    The learner's rows are replaced in one :meth:`set_state`; ``restore(i, row)`` restores what a
+    job keeps beside the learner (env, counters) for batch row ``i``. Rows not in ``saved`` keep
+    their fresh start. Returns each row's CSV lines of finished trials.
+    """
+    lines = [[] for _ in index]
+    hits = [(i, saved[e]) for i, e in enumerate(index) if e in saved]
+    if hits:
+        state = learner.get_state()
+        rows = [slice_row(state, i) for i in range(len(index))]
+        for i, row in hits:
+            rows[i] = row["learner"]
+            lines[i] = list(row["lines"])
+            restore(i, row)
+        learner.set_state(stack_rows(rows))
+    return lines
+
+
+def save_rows(path: Path, learner, index: list, fields) -> None:
+    """Write each row's learner state and ``fields(i)`` (its own progress, counters) to ``path``."""
+    state = learner.get_state()
+    write_row_checkpoint(path, {e: dict(fields(i), learner=slice_row(state, i))
+                                for i, e in enumerate(index)})
+
+
+def checkpoint_rows(path) -> dict:
+    """The rows of a job checkpoint ``parts/<job>.ckpt``, by experiment/run index.
+
+    Each row holds ``trial`` (finished trials), ``values`` (the metric of each finished trial, in
+    order, as the CSV has it), ``learner`` (that row's learner state) and, for the hexapod,
+    ``counts`` (occupancy). Reads both this format and the one-run-per-file checkpoints of runs
+    made before batch-invariant jobs (their CSV part is read up to the checkpoint's offset).
+    """
+    path = Path(path)
+    ck = pickle.loads(path.read_bytes())
+    if "rows" in ck:
+        lines = _part_lines(path.with_suffix(".csv"), ck["rows"])
+        return {idx: dict(row, values=[float(ln.split(",")[3]) for ln in lines[idx]])
+                for idx, row in ck["rows"].items()}
+    with open(path.with_suffix(".csv"), "rb") as fh:  # the earlier format: one run per file
+        text = fh.read(ck["csv_offset"]).decode()
+    values = [float(line.split(",")[3]) for line in text.strip().splitlines()[1:]]
+    index = int(path.stem.rsplit("_", 1)[1])
+    return {index: {"trial": ck.get("trial", len(values)), "values": values,
+                    "learner": ck.get("learner"), "counts": ck.get("counts")}}
