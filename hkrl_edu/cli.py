@@ -103,20 +103,36 @@ def build_parser() -> argparse.ArgumentParser:
                    help="overwrite the results already in --out")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
 
-    p = sub.add_parser("video", help="render a GIF: the free-swinging pendulum (no controller) or "
-                                      "the hexapod's scripted tripod gait",
-                       description="Render an animation of one of the two tasks as a GIF. "
-                                   "pendulum: a free swing with no controller (zero torque, "
-                                   "u = 0 in every frame) from a random start angle; hexapod: the "
-                                   "scripted tripod gait at 1 Hz, not a learned policy. Neither "
-                                   "shows a learned behaviour.")
+    p = sub.add_parser("video", help="render a GIF: the behaviour learned in a checkpoint, or the "
+                                      "free pendulum / the scripted tripod gait",
+                       description="Render an animation of one of the two tasks as a GIF. With "
+                                   "--checkpoint RESULTS/parts/<controller>_<rows>.ckpt: the "
+                                   "behaviour learned in that checkpoint (the run's own "
+                                   "configuration, RESULTS/<task>.config.json, sets the physics), "
+                                   "under the policy named in the GIF's title (--policy). Without "
+                                   "it: pendulum, a free swing with no controller (zero torque) "
+                                   "from a random start angle; hexapod, the scripted tripod gait "
+                                   "at 1 Hz, not a learned policy.")
     p.add_argument("task", choices=("pendulum", "hexapod"),
-                   help="pendulum: free swing, no controller; hexapod: scripted tripod gait")
+                   help="pendulum or hexapod")
     p.add_argument("--out", type=Path, required=True, help="output .gif file")
+    p.add_argument("--checkpoint", type=Path, default=None, metavar="PATH",
+                   help="a job checkpoint RESULTS/parts/<controller>_<first>-<last>.ckpt (or an "
+                        "older <controller>_<run>.ckpt): show what it learned")
+    p.add_argument("--run", type=_nonneg_int, default=None,
+                   help="hexapod: the run of the checkpoint to show (default: its first)")
+    p.add_argument("--experiment", type=_nonneg_int, default=None,
+                   help="pendulum: the experiment of the checkpoint to show (default: its first)")
+    p.add_argument("--policy", choices=("training", "actor"), default=None,
+                   help="with --checkpoint: training (the default) = the command as in training, "
+                        "actor + sigma * probe (noise for rl, K(x) for hk), with learning off, "
+                        "the policy whose speeds Fig. 2 and Fig. 4 report; actor = the actor "
+                        "alone, sigma = 0")
     p.add_argument("--seconds", type=float, default=None,
-                   help="simulated seconds (default 10 for the pendulum, 5 for the hexapod)")
-    p.add_argument("--seed", type=_nonneg_int, default=0,
-                   help="seed of the start state (default 0)")
+                   help="simulated seconds (default 10; 5 for the scripted tripod gait)")
+    p.add_argument("--seed", type=_nonneg_int, default=None,
+                   help="seed of the start state (default: 0; with --checkpoint, the hexapod "
+                        "starts as the run's next trial would and the pendulum hangs at rest)")
 
     p = sub.add_parser("assignment", help="make student notebooks or grade submissions",
                        description="Course assignments from the reference notebooks "
@@ -180,13 +196,7 @@ def _dispatch(args) -> int | None:
     if args.command in _EXPERIMENTS:
         return _EXPERIMENTS[args.command](args)
     if args.command == "video":
-        import importlib
-
-        mod = importlib.import_module(f"hkrl_edu.{args.task}")
-        kw = {} if args.seconds is None else {"seconds": args.seconds}
-        path = mod.video(args.out, seed=args.seed, **kw)
-        print(f"wrote {path or args.out}")
-        return 0
+        return cli_video(args)
     if args.command == "assignment":
         from hkrl_edu.grading import cli_grade, cli_make
 
@@ -259,6 +269,43 @@ def cli_hexapod(args) -> int:
                           force=args.force, progress=not args.no_progress)
     _print_summary("hexapod", summary, "speed (m/s)")
     print(f"wrote {args.out}/hexapod.csv, hexapod.png, hexapod.json")
+    return 0
+
+
+def cli_video(args) -> int:
+    """``hkrl-edu video``: a checkpoint's learned behaviour, or the free / scripted motion."""
+    import importlib
+
+    row = {"hexapod": "run", "pendulum": "experiment"}
+    other = "pendulum" if args.task == "hexapod" else "hexapod"
+    if getattr(args, row[other]) is not None:
+        raise ValueError(f"--{row[other]} applies to the {other}, not to the {args.task} "
+                         f"(use --{row[args.task]})")
+    kw = {} if args.seconds is None else {"seconds": args.seconds}
+    if args.checkpoint is None:
+        given = [f"--{n}" for n in ("run", "experiment", "policy") if getattr(args, n) is not None]
+        if given:
+            raise ValueError(f"{', '.join(given)}: only with --checkpoint")
+        mod = importlib.import_module(f"hkrl_edu.{args.task}")
+        if args.task == "hexapod":
+            from hkrl_edu.experiments.video import HEXAPOD_GIF
+
+            kw.update(fps=HEXAPOD_GIF["fps"], colours=HEXAPOD_GIF["colours"])
+        path = mod.video(args.out, seed=args.seed or 0, **kw)
+    else:
+        from hkrl_edu.experiments import video
+
+        make = video.hexapod_video if args.task == "hexapod" else video.pendulum_video
+        kw[row[args.task]] = getattr(args, row[args.task])
+        path = make(args.checkpoint, args.out, policy=args.policy or "training", seed=args.seed,
+                    **kw)
+    from PIL import Image
+
+    with Image.open(path) as gif:
+        what = gif.info.get("comment", b"").decode().replace("\n", "; ")
+        frames = gif.n_frames
+    print(f"wrote {path} ({path.stat().st_size / 1e6:.2f} MB, {frames} frames)"
+          + (f": {what}" if what else ""))
     return 0
 
 

@@ -86,6 +86,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from hkrl_edu._validate import as_finite, check_int, check_nonnegative, check_positive, check_range
+from hkrl_edu.render import save_gif
 
 __all__ = [
     "AXIS_LIMITS",
@@ -95,6 +96,7 @@ __all__ = [
     "LIFT_LIMIT",
     "REST_HEIGHT",
     "SWING_LIMIT",
+    "TRIPOD_TITLE",
     "HexapodEnv",
     "save_gif",
     "tripod_gait",
@@ -871,21 +873,10 @@ class HexapodEnv(_EnvBase):
 
 
 # --------------------------------------------------------------------------------------------
-# GIF helpers
+# GIF helpers (the writer itself is hkrl_edu.render.save_gif, re-exported here)
 # --------------------------------------------------------------------------------------------
-def save_gif(frames: Sequence[np.ndarray], path: str | os.PathLike, fps: float = 25.0) -> Path:
-    """Write ``frames`` ((H, W, 3) uint8 images) as a looping GIF at ``fps``; return the path."""
-    from PIL import Image
-
-    fps = check_range("fps", fps, 0.0, 100.0, lo_open=True)
-    if len(frames) == 0:
-        raise ValueError("frames must contain at least one image, got 0")
-    images = [Image.fromarray(np.asarray(f, dtype=np.uint8)) for f in frames]
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    images[0].save(path, save_all=True, append_images=images[1:],
-                   duration=round(1000.0 / fps), loop=0)
-    return path
+#: The default policy's caption.
+TRIPOD_TITLE = "scripted tripod gait, 1 Hz (not learned)"
 
 
 def video(
@@ -894,27 +885,49 @@ def video(
     seed: int = 0,
     policy: Callable[[float, np.ndarray], np.ndarray] | None = None,
     fps: float = 25.0,
+    *,
+    title: str | Sequence[str] | None = None,
+    colours: int | None = None,
     **env_kwargs,
 ) -> Path:
     """Render the hexapod under ``policy`` for ``seconds`` and save a GIF at ``out_path``.
 
     ``policy(t, obs) -> action`` gets the time since the start (s) and the observation; the default
-    is the tripod gait at 1 Hz (:func:`tripod_gait`).  Used by ``hkrl-edu video hexapod``.
+    is the tripod gait at 1 Hz (:func:`tripod_gait`).  The clip is one trial of ``seconds``
+    (rounded to whole control steps) from ``reset(seed=seed)``.  Frames: the reset state, then one
+    every ``round(control_hz / fps)`` control steps, ``1 + steps // every`` in all.  Each frame
+    carries ``title`` (a string with newlines, or lines; default :data:`TRIPOD_TITLE` for the
+    default policy, none otherwise), the time, and the clip's mean speed (Fig. 4's measure, the
+    trial's ``info["mean_speed"]``); the title and the speed are also the GIF's comment.
+    ``colours`` and ``fps`` go to :func:`hkrl_edu.render.save_gif`, ``env_kwargs`` to
+    :class:`HexapodEnv` (for example ``physics_hz`` or ``render_width``).  Used by ``hkrl-edu
+    video hexapod``, with and without ``--checkpoint``.
     """
+    from hkrl_edu.render import caption
+
     seconds = check_positive("seconds", seconds)
     fps = check_range("fps", fps, 0.0, 100.0, lo_open=True)
     if policy is None:
+        title = TRIPOD_TITLE if title is None else title
+
         def policy(t, obs):
             return tripod_gait(t)
-    env = HexapodEnv(render_mode="rgb_array", trial_duration=10_000.0, **env_kwargs)
+    lines = [] if title is None else (title.split("\n") if isinstance(title, str) else list(title))
+    control_hz = env_kwargs.get("control_hz", 50)
+    steps = max(1, round(seconds * control_hz))
+    env = HexapodEnv(render_mode="rgb_array", trial_duration=steps / control_hz, **env_kwargs)
     try:
         obs, _ = env.reset(seed=seed)
         every = max(1, round(env.control_hz / fps))
-        frames = [env.render()]
-        for n in range(round(seconds * env.control_hz)):
-            obs, *_ = env.step(policy(n * env.control_dt, obs))
+        frames, times = [env.render()], [0.0]
+        for n in range(steps):
+            obs, _r, _term, _trunc, info = env.step(policy(n * env.control_dt, obs))
             if (n + 1) % every == 0:
                 frames.append(env.render())
+                times.append((n + 1) * env.control_dt)
     finally:
         env.close()
-    return save_gif(frames, out_path, fps=env.control_hz / every)
+    speed = f"mean speed {info['mean_speed']:.3f} m/s over {steps * env.control_dt:g} s"
+    frames = [caption(f, lines + [f"t = {t:5.2f} s   {speed}"]) for f, t in zip(frames, times)]
+    return save_gif(frames, out_path, fps=env.control_hz / every, colours=colours,
+                    comment="\n".join(lines + [speed]))

@@ -1,7 +1,9 @@
-"""Drawing: the pendulum's frames and animations, and the package's one GIF writer.
+"""Drawing: the pendulum's frames and animations, captions, and the package's one GIF writer.
 
-* :func:`save_gif` writes a list of RGB frames as a looping GIF (PIL).  Every GIF of the package
-  goes through it.
+* :func:`save_gif` writes a list of RGB frames as a looping GIF (PIL), optionally on one shared
+  palette of a few colours (small files) and with a comment (the GIF's title).  Every GIF of the
+  package goes through it: the pendulum's here, the hexapod's (:func:`hkrl_edu.hexapod.video`).
+* :func:`caption` writes lines of text on a frame (the hexapod's frames come from PyBullet).
 * :class:`PendulumPicture` draws one pendulum state on a matplotlib Agg canvas (no pyplot, no
   global state) and returns the RGB image: ``PendulumSwingUp.render()`` uses it.
 * :func:`animate_pendulum` turns a trajectory into a GIF (``hkrl_edu.pendulum.video``).
@@ -20,32 +22,80 @@ import numpy as np
 
 from hkrl_edu._validate import as_finite, check_int, check_positive, check_range
 
-__all__ = ["save_gif", "PendulumPicture", "animate_pendulum"]
+__all__ = ["save_gif", "caption", "PendulumPicture", "animate_pendulum"]
+
+#: Frames sampled (evenly) to build the shared palette of :func:`save_gif`.
+PALETTE_SAMPLES = 16
 
 
-def save_gif(frames: Sequence[np.ndarray], path: str | os.PathLike, fps: float = 25.0) -> Path:
+def save_gif(frames: Sequence[np.ndarray], path: str | os.PathLike, fps: float = 25.0, *,
+             colours: int | None = None, comment: str | None = None) -> Path:
     """Write ``frames`` ((H, W, 3) uint8 images) as a looping GIF at ``fps``; return the path.
 
     Parameters
     ----------
     frames : sequence of array (H, W, 3) or (H, W, 4), uint8
-        The images, at least one.
+        The images, at least one (the alpha channel of RGBA images is dropped).
     path : str or Path
         The file to write (its folder is made if missing).
     fps : float
         Frames per second, in (0, 100]; each frame lasts ``round(1000 / fps)`` ms.
+    colours : int, optional
+        Quantise every frame to one shared palette of this many colours, in [2, 256] (median cut
+        over up to :data:`PALETTE_SAMPLES` evenly spaced frames, no dithering): a few dozen colours
+        keep a rendered scene legible and the file small, since unchanged regions then compress
+        from frame to frame.  None (default): PIL's own palette per frame.
+    comment : str, optional
+        Stored as the GIF's comment (``PIL.Image.open(path).info["comment"]``): what the file shows.
+
+    Notes
+    -----
+    PIL merges a frame identical to the one before it into that one (adding its duration), so
+    a GIF of a still scene can hold fewer frames than were given; its running time is unchanged.
     """
     from PIL import Image
 
     fps = check_range("fps", fps, 0.0, 100.0, lo_open=True)
     if len(frames) == 0:
         raise ValueError("frames must contain at least one image, got 0")
-    images = [Image.fromarray(np.asarray(f, dtype=np.uint8)) for f in frames]
+    rgb = [np.asarray(f, dtype=np.uint8)[..., :3] for f in frames]
+    if colours is None:
+        images = [Image.fromarray(f) for f in rgb]
+    else:
+        colours = check_int("colours", colours, 2, 256)
+        if len({f.shape for f in rgb}) != 1:
+            raise ValueError(f"frames must all have one shape to share a palette, got "
+                             f"{sorted({f.shape for f in rgb})}")
+        sample = rgb[:: max(1, len(rgb) // PALETTE_SAMPLES)]
+        palette = Image.fromarray(np.concatenate(sample, axis=0)).quantize(
+            colours, method=Image.Quantize.MEDIANCUT, dither=Image.Dither.NONE)
+        images = [Image.fromarray(f).quantize(palette=palette, dither=Image.Dither.NONE)
+                  for f in rgb]
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
+    extra = {} if comment is None else {"comment": comment.encode()}
     images[0].save(path, save_all=True, append_images=images[1:],
-                   duration=round(1000.0 / fps), loop=0)
+                   duration=round(1000.0 / fps), loop=0, optimize=colours is not None, **extra)
     return path
+
+
+def caption(frame: np.ndarray, lines: Sequence[str], *, size: int | None = None) -> np.ndarray:
+    """``frame`` ((H, W, 3) uint8) with ``lines`` of dark text on a light band at its top left.
+
+    ``size`` is the font size in pixels (default ``max(8, H // 20)``: 12 px on a 240-px frame).
+    Returns a new array; ``frame`` is not changed.
+    """
+    from PIL import Image, ImageDraw, ImageFont
+
+    img = Image.fromarray(np.asarray(frame, dtype=np.uint8)[..., :3])
+    size = check_int("size", size if size is not None else max(8, img.height // 20), lo=4)
+    font = ImageFont.load_default(size)
+    text = "\n".join(lines)
+    draw = ImageDraw.Draw(img, "RGBA")
+    left, top, right, bottom = draw.multiline_textbbox((4, 3), text, font=font, spacing=2)
+    draw.rectangle((0, 0, right + 4, bottom + 4), fill=(255, 255, 255, 190))
+    draw.multiline_text((4, 3), text, fill=(20, 20, 20), font=font, spacing=2)
+    return np.asarray(img).copy()
 
 
 class PendulumPicture:
@@ -62,9 +112,10 @@ class PendulumPicture:
     up_angle : float, optional
         Half-width of the "up" sector, drawn as two grey rays (the task's ``UP_ANGLE``); None: none.
     size_px : int
-        Width and height of the image in pixels.
+        Width and height of the drawing in pixels.
     title : str, optional
-        Written in the top right corner (what the picture shows).
+        What the picture shows, one or more lines (``\\n``), written in a band above the drawing
+        (which makes the image taller by the band), in a font small enough to fit the width.
     """
 
     def __init__(self, l: float = 1.0, *, up_angle: float | None = None, size_px: int = 500,
@@ -75,9 +126,10 @@ class PendulumPicture:
 
         self.l = check_positive("l", l)
         size_px = check_int("size_px", size_px, lo=16)
-        fig = Figure(figsize=(size_px / 100, size_px / 100), dpi=100)
+        band = 0 if not title else 15 * (title.count("\n") + 1) + 6  # px of the title band
+        fig = Figure(figsize=(size_px / 100, (size_px + band) / 100), dpi=100)
         FigureCanvasAgg(fig)
-        ax = fig.add_axes((0, 0, 1, 1))
+        ax = fig.add_axes((0, 0, 1, size_px / (size_px + band)))
         r = 1.25 * l
         ax.set_xlim(-r, r)
         ax.set_ylim(-r, r)
@@ -94,7 +146,12 @@ class PendulumPicture:
         self._text = ax.text(-r * 0.95, r * 0.95, "", fontsize=12, family="monospace", va="top")
         self._torque = ax.barh([-r * 0.9], [0.0], height=0.08 * l, color="tab:orange")[0]
         if title:
-            fig.text(0.98, 0.98, title, ha="right", va="top", fontsize=10)
+            text = fig.text(0.02, 1 - 3 / (size_px + band), title, ha="left", va="top",
+                            fontsize=9, linespacing=1.25)
+            fig.canvas.draw()
+            width = text.get_window_extent().width
+            if width > 0.96 * size_px:  # shrink the font to fit the width
+                text.set_fontsize(9 * 0.96 * size_px / width)
         self.figure = fig
 
     def draw(self, theta: float, u: float = 0.0, t: float = 0.0) -> np.ndarray:
@@ -112,7 +169,7 @@ class PendulumPicture:
 
 def animate_pendulum(trajectory_thetas, dt: float, path, *, fps: int = 25, l: float = 1.0,
                      up_angle: float | None = None, commands=None,
-                     title: str | None = None) -> Path:
+                     title: str | None = None, colours: int | None = None) -> Path:
     """Save a pendulum trajectory as an animated GIF (:class:`PendulumPicture`, :func:`save_gif`).
 
     Parameters
@@ -133,7 +190,10 @@ def animate_pendulum(trajectory_thetas, dt: float, path, *, fps: int = 25, l: fl
     commands : array_like (T,), optional
         Normalised commands to show as a bar and a number.
     title : str, optional
-        Written in the top right corner of every frame (what the animation shows).
+        Written in the top right corner of every frame (what the animation shows) and stored as
+        the GIF's comment.
+    colours : int, optional
+        Palette size (see :func:`save_gif`); None: PIL's own palette per frame.
 
     Returns
     -------
@@ -151,4 +211,5 @@ def animate_pendulum(trajectory_thetas, dt: float, path, *, fps: int = 25, l: fl
     stride = max(1, round(1.0 / (fps * dt)))
     picture = PendulumPicture(l, up_angle=up_angle, size_px=300, title=title)
     frames = [picture.draw(th[i], us[i], i * dt) for i in range(0, th.size, stride)]
-    return save_gif(frames, path, fps=max(1, round(1.0 / (stride * dt))))
+    return save_gif(frames, path, fps=max(1, round(1.0 / (stride * dt))), colours=colours,
+                    comment=title)
