@@ -95,6 +95,8 @@ def plot_hexapod(data: dict, path=None, every: int | None = None, window: int = 
     runs the spread between runs says more than an error bar."""
     T = data[next(iter(data))].shape[1]
     every = every or (200 if T >= 400 else max(1, T // 10))
+    # a short run gets a shorter window, so that the moving average has points to draw
+    window = max(1, min(window, (T + 1) // 2))
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.2))
     plot_learning_curve(a1, data, every, "mean speed per trial (m/s)")
     a1.set_title("Fig. 4: hexapod, mean +- s.d. over runs")
@@ -106,7 +108,8 @@ def plot_hexapod(data: dict, path=None, every: int | None = None, window: int = 
         T = len(m)
         w = max(1, min(window, T))
         ma = np.convolve(m, np.ones(w) / w, mode="valid")
-        a2.plot(np.arange(w, T + 1), ma, color=COLORS.get(c), lw=2, label=LABELS.get(c, c))
+        a2.plot(np.arange(w, T + 1), ma, color=COLORS.get(c), lw=2, label=LABELS.get(c, c),
+                marker="o" if len(ma) < 20 else None, ms=3)
         if arr.shape[0] > 1:
             for row in arr:
                 row = row[~np.isnan(row)]

@@ -516,3 +516,17 @@ def test_resume_ignores_a_csv_line_cut_short_by_an_interruption(tmp_path):
         fh.write("rl,1,")  # the process was killed in the middle of a line
     run_pendulum(cfg, part, resume=True, progress=False)
     assert (part / "pendulum.csv").read_text() == (full / "pendulum.csv").read_text()
+
+
+def test_fig4_figure_of_a_short_run_has_data_in_every_panel():
+    import matplotlib.pyplot as plt
+
+    from hkrl_edu.plotting import plot_hexapod
+
+    data = {"rl": np.full((2, 6), 0.03), "hk": np.linspace(0.005, 0.02, 12).reshape(2, 6)}
+    fig = plot_hexapod(data)
+    for ax in fig.axes:
+        assert ax.get_xlabel() and ax.get_ylabel()
+        assert any(len(line.get_xdata()) >= 2 for line in ax.get_lines()), ax.get_ylabel()
+    assert "over 3 trials" in fig.axes[1].get_ylabel()
+    plt.close(fig)
