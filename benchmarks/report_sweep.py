@@ -9,39 +9,16 @@ the configuration fields in which the folder differs from the first one; only th
 ``--trials`` trials of each run are used, so that runs of different lengths compare on the same
 trials. The last column is the occupancy entropy of the visited (theta, omega) cells (bits, mean
 over axes and runs; from the checkpoints, so it covers each run's whole length, which need not be
-``--trials``). Intervals are Student-t 95 % intervals over the runs, followed by each run's mean.
+``--trials``). Intervals are Student-t 95 % intervals over the runs, followed by each run's mean
+(:func:`hkrl_edu.experiments.reports.sweep_table`; this script parses its arguments and prints).
 """
 
 from __future__ import annotations
 
 import argparse
-import dataclasses
-import json
-import sys
 from pathlib import Path
 
-import numpy as np
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from report_partial import interval_cell, read_parts  # noqa: E402
-
-from hkrl_edu.experiments import HexapodConfig, occupancy_entropy  # noqa: E402
-
-#: fields added to the configuration after a run started are at their defaults in that run
-DEFAULTS = {f.name: f.default for f in dataclasses.fields(HexapodConfig)}
-
-
-def _config(folder: Path) -> dict:
-    return {**DEFAULTS, **json.loads((folder / "hexapod.config.json").read_text())}
-
-
-def _label(cfg: dict, ref: dict, controller: str) -> str:
-    if controller == "rl":
-        return "rl"
-    keys = ("eps_C", "eps_D", "model_input", "hk_timing", "hk_sensor_noise", "hk_mode", "c_init")
-    diff = [f"{k} = {cfg.get(k)}" for k in keys if k in cfg]
-    return "hk, " + ", ".join(diff[:1] + [d for d, k in zip(diff[1:], keys[1:])
-                                          if cfg.get(k) != ref.get(k)])
+from hkrl_edu.experiments.reports import sweep_table
 
 
 def main(argv=None):
@@ -52,29 +29,10 @@ def main(argv=None):
     args = ap.parse_args(argv)
     if args.trials < 1 or args.window < 1 or args.trials % args.window:
         ap.error(f"--trials ({args.trials}) must be a positive multiple of --window ({args.window})")
-    args.folders = [f for f in args.folders if (f / "hexapod.config.json").is_file()]
-    if not args.folders:
+    folders = [f for f in args.folders if (f / "hexapod.config.json").is_file()]
+    if not folders:
         ap.error("no hexapod results folder (with hexapod.config.json) among the paths given")
-    ref = _config(args.folders[0])
-    wins = [(a, a + args.window) for a in range(0, args.trials, args.window)]
-    print("| learner | runs | " + " | ".join(f"trials {a + 1}-{b}" for a, b in wins)
-          + " | entropy (bits) |")
-    print("|---|---|" + "---|" * len(wins) + "---|")
-    for folder in args.folders:
-        cfg = _config(folder)
-        data, counts, _ = read_parts(folder)
-        for c, runs in data.items():
-            full = [v for _, v in sorted(runs.items()) if len(v) >= args.trials]
-            if not full:
-                continue
-            cells = []
-            for a, b in wins:
-                per_run = np.array([v[a:b].mean() for v in full])
-                cells.append(interval_cell(per_run) if len(full) > 1 else f"{per_run.mean():.4f}")
-            ents = [occupancy_entropy(v).mean() for v in counts[c].values() if v is not None]
-            ent = f"{np.mean(ents):.2f}" if ents else ""
-            print(f"| {_label(cfg, ref, c)} ({folder.name}) | {len(full)} | " + " | ".join(cells)
-                  + f" | {ent} |")
+    print("\n".join(sweep_table(folders, args.trials, args.window)))
 
 
 if __name__ == "__main__":

@@ -1,39 +1,32 @@
-"""The gait metrics of benchmarks/probe_anatomy.py on synthetic joint trajectories with known answers."""
+"""The library behind benchmarks/: the reports of results folders and the gait metrics
+(hkrl_edu.experiments.reports), and the shared trial loop (hkrl_edu.experiments.trial)."""
 
 from __future__ import annotations
 
-import importlib.util
+import json
 import math
-from pathlib import Path
+import pickle
 
 import numpy as np
 import pytest
 
+from hkrl_edu.experiments import HexapodConfig, checkpoint_rows, hexapod_job, trial_seed
+from hkrl_edu.experiments.reports import gait_metrics, partial_report, read_parts, sweep_table
+from hkrl_edu.experiments.trial import run_trial
 from hkrl_edu.hexapod import AXIS_LIMITS, tripod_gait
 
-ROOT = Path(__file__).resolve().parents[1]
 
-
-@pytest.fixture(scope="module")
-def anatomy():
-    spec = importlib.util.spec_from_file_location("probe_anatomy",
-                                                  ROOT / "benchmarks" / "probe_anatomy.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
-
-
-def _run(anatomy, theta, hz=50):
+def _metrics(theta, hz=50):
     omega = np.gradient(theta, 1.0 / hz, axis=0)
     U = theta / AXIS_LIMITS
     zeros = np.zeros_like(U)
-    return anatomy._metrics(U, zeros, np.zeros(len(U)), U, theta, omega, 0.0, hz)
+    return gait_metrics(U, zeros, np.zeros(len(U)), U, theta, omega, 0.0, hz)
 
 
-def test_ideal_tripod_has_tripod_index_two_and_coherent_cycles(anatomy):
+def test_ideal_tripod_has_tripod_index_two_and_coherent_cycles():
     t = np.arange(1000) / 50.0
     theta = 0.5 * tripod_gait(t, frequency=1.5) * AXIS_LIMITS
-    m = _run(anatomy, theta)
+    m = _metrics(theta)
     assert m["tripod"] == pytest.approx(2.0, abs=1e-9)
     assert m["coherence"] == pytest.approx(1.0, abs=1e-3)  # lift = swing's velocity, in phase
     assert m["f_swing"] == pytest.approx(1.5, abs=0.05)
@@ -42,34 +35,95 @@ def test_ideal_tripod_has_tripod_index_two_and_coherent_cycles(anatomy):
     assert m["rms_du"] > 0
 
 
-def test_independent_noise_has_no_pattern_and_posture_is_signed(anatomy):
+def test_independent_noise_has_no_pattern_and_posture_is_signed():
     rng = np.random.default_rng(0)
     theta = 0.2 * rng.standard_normal((20000, 12)) * AXIS_LIMITS
     theta[:, 0::2] += 0.5 * AXIS_LIMITS[0::2]  # every foot held half-way up
-    m = _run(anatomy, theta)
+    m = _metrics(theta)
     assert abs(m["tripod"]) < 0.05
     assert m["coherence"] < 0.05
     assert m["lift_up"] == pytest.approx(0.5, abs=0.01)
 
 
-def test_report_partial_reads_rows_to_the_checkpoint_and_gives_t_intervals(tmp_path, capsys):
-    import pickle
-
-    spec = importlib.util.spec_from_file_location("report_partial",
-                                                  ROOT / "benchmarks" / "report_partial.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    parts = tmp_path / "parts"
-    parts.mkdir()
-    for run, level in enumerate((1.0, 2.0, 3.0)):
-        rows = "".join(f"rl,{run},{t},{level}\n" for t in range(1, 5))
+def _folder(path, levels, trials=4, config=None):
+    """A results folder of one-run-per-file parts (the earlier checkpoint format): run r's trials
+    all have speed levels[r], and each CSV part has one row past its checkpoint."""
+    parts = path / "parts"
+    parts.mkdir(parents=True)
+    for run, level in enumerate(levels):
+        rows = "".join(f"rl,{run},{t},{level}\n" for t in range(1, trials + 1))
         text = "controller,experiment,trial,speed\n" + rows
         (parts / f"rl_{run}.csv").write_text(text + "rl,0,5,99.0\n")  # a row after the checkpoint
         ck = {"csv_offset": len(text.encode()), "counts": None}
         (parts / f"rl_{run}.ckpt").write_bytes(pickle.dumps(ck))
-    mod.main([str(tmp_path), "--window", "2"])
-    out = capsys.readouterr().out
-    assert "rl_0 4, rl_1 4, rl_2 4" in out  # the row past the checkpoint is not counted
-    half = 4.302653 / math.sqrt(3)  # t_{0.975, 2} s / sqrt(3) with s = 1
-    assert f"| 1-2 | 2.0000 +- {half:.4f} (1.0000 / 2.0000 / 3.0000) |" in out
-    assert "| 3-4 |" in out and "| 5-6 |" not in out
+    if config is not None:
+        (path / "hexapod.config.json").write_text(json.dumps(config))
+    return path
+
+
+def test_partial_report_reads_rows_to_the_checkpoint_and_gives_t_intervals(tmp_path):
+    out = _folder(tmp_path / "run", (1.0, 2.0, 3.0))
+    data, _, done = read_parts(out)
+    assert done == {"rl_0": 4, "rl_1": 4, "rl_2": 4}  # the row past the checkpoint is not counted
+    assert [list(data["rl"][r]) for r in range(3)] == [[1.0] * 4, [2.0] * 4, [3.0] * 4]
+    text = "\n".join(partial_report(out, window=2))
+    assert "rl_0 4, rl_1 4, rl_2 4" in text
+    half = 4.302653 / math.sqrt(3)  # t_{0.975, 2} s / sqrt(3) with s = 1, not 1.96 s / sqrt(3)
+    # the mean over runs, its Student-t interval, then each run's mean
+    assert f"| 1-2 | 2.0000 +- {half:.4f} (1.0000 / 2.0000 / 3.0000) |" in text
+    assert "| 3-4 |" in text and "| 5-6 |" not in text
+
+
+def test_sweep_table_uses_the_first_trials_of_the_runs_that_have_them(tmp_path):
+    a = _folder(tmp_path / "a", (1.0, 3.0), config={"eps_C": 0.1})
+    b = _folder(tmp_path / "b", (5.0,), trials=2, config={"eps_C": 0.01})
+    lines = sweep_table([a, b], trials=4, window=2)
+    assert lines[0] == "| learner | runs | trials 1-2 | trials 3-4 | entropy (bits) |"
+    half = 12.706205  # t_{0.975, 1} s / sqrt(2) with s = sqrt(2)
+    assert lines[2] == (f"| rl (a) | 2 | 2.0000 +- {half:.4f} (1.0000 / 3.0000) | "
+                        f"2.0000 +- {half:.4f} (1.0000 / 3.0000) |  |")
+    assert len(lines) == 3  # b's run has only 2 of the 4 trials: no row
+    with pytest.raises(ValueError, match="multiple"):
+        sweep_table([a], trials=3, window=2)
+
+
+def test_run_trial_continued_from_trial_to_trial_is_the_fig4_job(tmp_path):
+    # how hexapod_job could run its trials: the same commands, speeds and learner, bitwise
+    cfg = HexapodConfig(runs=2, trials=2, batch_size=2, trial_duration=0.1, controllers=("hk",),
+                        checkpoint_trials=1)
+    (tmp_path / "parts").mkdir()
+    hexapod_job(cfg, "hk", 0, 2, str(tmp_path), False)
+    saved = checkpoint_rows(tmp_path / "parts" / "hk_0-1.ckpt")
+    envs = [cfg.env() for _ in range(2)]
+    try:
+        learner = cfg.learner("hk", 2)
+        res = run_trial(envs, learner, [trial_seed(cfg.seed, r, 0) for r in range(2)],
+                        next_seeds=[trial_seed(cfg.seed, r, 1) for r in range(2)])
+        speeds = [res.speed]
+        res = run_trial(envs, learner, u=res.u, next_seeds=[trial_seed(cfg.seed, r, 2)
+                                                           for r in range(2)])
+        speeds.append(res.speed)
+    finally:
+        for env in envs:
+            env.close()
+    assert res.steps == 5
+    for r in range(2):
+        assert saved[r]["values"] == [float(f"{s[r]:.6f}") for s in speeds]
+        assert np.array_equal(saved[r]["u"], res.u[r])
+        for k, v in learner.get_state()["hk"].items():
+            assert np.array_equal(saved[r]["learner"]["hk"][k], v[r]), k
+
+
+def test_run_trial_records_and_checks_its_arguments():
+    cfg = HexapodConfig(trial_duration=0.1)
+    env = cfg.env()
+    try:
+        learner = cfg.learner("rl")
+        res = run_trial([env], learner, [1], record=("u", "sigma", "obs"), max_steps=3)
+        assert res.steps == 3 and np.isnan(res.speed[0])  # stopped before the trial's end
+        assert res.records["u"].shape == (3, 1, 12) and res.records["sigma"].shape == (3, 1)
+        assert res.records["obs"].shape == (3, 1, 24) and res.u is None
+        with pytest.raises(ValueError, match="record must name"):
+            run_trial([env], learner, [1], record=("speed",))
+    finally:
+        env.close()
