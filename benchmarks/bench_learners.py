@@ -74,35 +74,30 @@ def profile_pendulum(controller: str, B: int, steps: int):
 
 def hexapod_overhead(controller: str, steps: int, repeats: int = 3, runs: int = 1,
                      physics_hz: int | None = None):
-    """``runs`` envs stepped with one batched learner of ``runs`` rows, then the same envs alone
-    replaying the same actions (so the physics does exactly the same work: its cost depends on the
-    motion), interleaved, best of ``repeats``. Times are per run and control step."""
+    """``runs`` envs stepped with one batched learner of ``runs`` rows (one trial of
+    :func:`~hkrl_edu.experiments.trial.run_trial`, at most ``steps`` steps), then the same envs
+    alone replaying the same actions (so the physics does exactly the same work: its cost depends
+    on the motion), interleaved, best of ``repeats``. Both timings include the resets. Times are
+    per run and control step."""
+    from hkrl_edu.experiments.trial import run_trial
+
     kw = {} if physics_hz is None else {"physics_hz": physics_hz}
     cfg = HexapodConfig(**kw)
+    seeds = [1 + i for i in range(runs)]
     env_only, env_learner = [], []
     for _ in range(repeats):
         envs = [cfg.env() for _ in range(runs)]
         learner = cfg.learner(controller, runs)
-        obs = np.stack([env.reset(seed=1 + i)[0].astype(float) for i, env in enumerate(envs)])
-        learner.start_trial()
-        u = learner.step(obs, np.zeros(runs), learn=False)
-        r = np.zeros(runs)
-        actions = []
         t = time.perf_counter()
-        for _ in range(steps):
-            actions.append(u.copy())
-            for i, env in enumerate(envs):
-                o, r[i], _, _, _ = env.step(u[i])
-                obs[i] = o
-            u = learner.step(obs, r)
+        actions = run_trial(envs, learner, seeds, record=("u",), max_steps=steps).records["u"]
         env_learner.append(time.perf_counter() - t)
         for env in envs:
             env.close()
 
         envs = [cfg.env() for _ in range(runs)]
-        for i, env in enumerate(envs):
-            env.reset(seed=1 + i)
         t = time.perf_counter()
+        for env, seed in zip(envs, seeds):
+            env.reset(seed=seed)
         for a in actions:
             for i, env in enumerate(envs):
                 env.step(a[i])
@@ -110,14 +105,15 @@ def hexapod_overhead(controller: str, steps: int, repeats: int = 3, runs: int = 
         for env in envs:
             env.close()
     a, b = min(env_only), min(env_learner)
-    n = steps * runs
+    n = len(actions) * runs
     return a / n * 1e6, b / n * 1e6, 100 * (b - a) / a
 
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=3000, help="pendulum control steps per profile")
-    ap.add_argument("--hex-steps", type=int, default=1000, help="hexapod control steps per repeat")
+    ap.add_argument("--hex-steps", type=int, default=1000,
+                    help="hexapod control steps per repeat (at most one trial: 1000 at 20 s, 50 Hz)")
     ap.add_argument("--runs", type=int, nargs="+", default=[1, 5, 10],
                     help="hexapod runs per batched learner")
     ap.add_argument("--out", type=Path, default=Path("docs/benchmarks_learners.md"))
