@@ -84,6 +84,6 @@ def whole_steps(name: str, duration: float, dt: float) -> int:
     """
     k = round(duration / dt)
     if k < 1 or abs(k * dt - duration) > 1e-9 * max(1.0, duration):
-        raise ValueError(f"{name} must be a positive whole number of control steps dt = {dt:g} s, "
-                         f"got {duration!r}")
+        raise ValueError(f"{name} must be a whole number >= 1 of control steps dt = {dt:g} s "
+                         f"({dt:g}, {2 * dt:g}, {3 * dt:g}, ... s), got {duration!r}")
     return int(k)

@@ -85,6 +85,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from hkrl_edu._gymcompat import EnvBase, box, gym, make_rng, whole_steps
 from hkrl_edu._validate import as_finite, check_int, check_nonnegative, check_positive, check_range
 from hkrl_edu.render import save_gif
 
@@ -146,16 +147,6 @@ def _import_pybullet_quietly():
 
 
 p = _import_pybullet_quietly()
-
-try:  # gymnasium is optional: without it the env keeps the same API and spaces
-    import gymnasium as _gym
-    from gymnasium import spaces as _spaces
-
-    _EnvBase = _gym.Env
-except ImportError:  # pragma: no cover - exercised only without the [gym] extra
-    _gym = None
-    _spaces = None
-    _EnvBase = object
 
 
 # --------------------------------------------------------------------------------------------
@@ -259,53 +250,9 @@ def tripod_gait(t, frequency: float = 1.0, amplitude: float = 1.0) -> np.ndarray
 
 
 # --------------------------------------------------------------------------------------------
-# spaces without gymnasium
-# --------------------------------------------------------------------------------------------
-class _Box:
-    """Minimal stand-in for ``gymnasium.spaces.Box`` when gymnasium is not installed."""
-
-    def __init__(self, low, high, shape, dtype=np.float32):
-        self.shape = tuple(shape)
-        self.dtype = np.dtype(dtype)
-        self.low = np.broadcast_to(np.asarray(low, dtype=self.dtype), self.shape).copy()
-        self.high = np.broadcast_to(np.asarray(high, dtype=self.dtype), self.shape).copy()
-        self._rng = np.random.default_rng()
-
-    def seed(self, seed=None):
-        self._rng = np.random.default_rng(seed)
-        return [seed]
-
-    def sample(self):
-        lo = np.where(np.isfinite(self.low), self.low, -1.0)
-        hi = np.where(np.isfinite(self.high), self.high, 1.0)
-        return self._rng.uniform(lo, hi).astype(self.dtype)
-
-    def contains(self, x) -> bool:
-        x = np.asarray(x)
-        return x.shape == self.shape and bool(np.all(x >= self.low) and np.all(x <= self.high))
-
-    def __repr__(self):
-        return f"Box({self.low.min()}, {self.high.max()}, {self.shape}, {self.dtype})"
-
-
-def _box(low, high, shape):
-    if _spaces is not None:
-        return _spaces.Box(low=np.broadcast_to(np.asarray(low, np.float32), shape),
-                           high=np.broadcast_to(np.asarray(high, np.float32), shape),
-                           dtype=np.float32)
-    return _Box(low, high, shape)
-
-
-def _make_rng(seed):
-    """The generator gymnasium's ``reset(seed=...)`` makes, also without gymnasium."""
-    seq = np.random.SeedSequence(seed)
-    return np.random.Generator(np.random.PCG64(seq))
-
-
-# --------------------------------------------------------------------------------------------
 # the environment
 # --------------------------------------------------------------------------------------------
-class HexapodEnv(_EnvBase):
+class HexapodEnv(EnvBase):
     r"""The hexapod walking task of Smith & Herrmann (2011), Section 4.2, gymnasium API.
 
     Observation
@@ -481,9 +428,9 @@ class HexapodEnv(_EnvBase):
         #: control time step, s (one call of step())
         self.control_dt = 1.0 / self.control_hz
         self.trial_duration = check_positive("trial_duration", trial_duration)
-        self.trial_steps = self._whole_steps("trial_duration", self.trial_duration)
+        self.trial_steps = whole_steps("trial_duration", self.trial_duration, self.control_dt)
         self.speed_window = check_positive("speed_window", speed_window)
-        self.window_steps = self._whole_steps("speed_window", self.speed_window)
+        self.window_steps = whole_steps("speed_window", self.speed_window, self.control_dt)
         self.servo_force = check_positive("servo_force", servo_force)
         if position_gain is None:
             position_gain = 7.2 / self.physics_hz
@@ -528,13 +475,13 @@ class HexapodEnv(_EnvBase):
         self.axis_limits = AXIS_LIMITS.copy()
         self._hip_rest = np.zeros(12)  # rest pose of the hips (all angles 0, see the URDF)
         self._hip_rest_list = self._hip_rest.tolist()
-        self.observation_space = _box(
+        self.observation_space = box(
             np.r_[np.full(12, -np.pi), np.full(12, -MAX_SPEED)],
             np.r_[np.full(12, np.pi), np.full(12, MAX_SPEED)],
             (24,),
         )
-        self.action_space = _box(-1.0, 1.0, (12,))
-        if _gym is None:
+        self.action_space = box(-1.0, 1.0, (12,))
+        if gym is None:
             self._np_random = None
 
         self._connect()
@@ -542,15 +489,6 @@ class HexapodEnv(_EnvBase):
         self._closed = False
 
     # ----------------------------------------------------------------------- construction
-    def _whole_steps(self, name: str, seconds: float) -> int:
-        n = seconds * self.control_hz
-        if abs(n - round(n)) > 1e-9 or round(n) < 1:
-            raise ValueError(
-                f"{name} must be a positive whole number of control steps "
-                f"(a multiple of control_dt={self.control_dt:g} s), got {seconds!r}"
-            )
-        return round(n)
-
     def _connect(self) -> None:
         """Create the DIRECT client, the ground and the robot; disable the knees' default motors."""
         cid = p.connect(p.DIRECT)
@@ -638,10 +576,10 @@ class HexapodEnv(_EnvBase):
     @property
     def np_random(self) -> np.random.Generator:
         """The env's generator, seeded by ``reset(seed=...)`` (gymnasium's convention)."""
-        if _gym is not None:
+        if gym is not None:
             return super().np_random
         if self._np_random is None:
-            self._np_random = _make_rng(None)
+            self._np_random = make_rng(None)
         return self._np_random
 
     @np_random.setter
@@ -677,10 +615,10 @@ class HexapodEnv(_EnvBase):
         independent of that implementation detail.)
         """
         self._check_open()
-        if _gym is not None:
+        if gym is not None:
             super().reset(seed=seed)
         elif seed is not None:
-            self._np_random = _make_rng(seed)
+            self._np_random = make_rng(seed)
         options = options or {}
         cont = bool(options.get("continue", False)) or self.no_restart
         if cont and self._knee_state is not None:
