@@ -5,59 +5,14 @@ pairs of legs.  Each leg meets the thorax in a two-axis hip driven by two positi
 *lift* axis (up/down movement, the paper's "vertical movement", +-pi/8) and the *swing* axis
 (fore/aft movement, "horizontal movement", +-pi/4), followed by a femur, an unactuated spring
 knee and a tibia with a foot.  The learner sees the 12 hip angles and angular velocities and
-commands the 12 hip servos (n = m = 12, as in the paper).
+commands the 12 hip servos (n = m = 12, as in the paper).  :class:`HexapodEnv` documents the task;
+:func:`video` films it.
 
-The module has no global state: every :class:`HexapodEnv` owns its own PyBullet ``DIRECT`` client,
-passes ``physicsClientId`` to every call and disconnects on :meth:`HexapodEnv.close`.
-
-Time steps
-----------
-* **physics step** ``physics_dt = 1 / physics_hz`` (default 100 Hz, 10 ms, LpzRobots' default
-  simulation step): one ``stepSimulation``.  The knee spring-damper torques are recomputed and
-  applied before *every* physics step (an explicit spring needs this; Bullet clears applied
-  torques after each step).
-* **control step** ``control_dt = 1 / control_hz`` (default 50 Hz, 20 ms, the paper's
-  dt = 0.02 s): one :meth:`HexapodEnv.step`.  The 12 servo targets are set once, then
-  ``substeps = physics_hz / control_hz`` physics steps run (2 at the defaults, 4 at 200 Hz; 240 Hz
-  would give 48 Hz control, since 240 / 50 is not an integer).
-
-100 Hz against 200 Hz (docs/benchmarks_hexapod.md, "Physics step"): the same standing height
-(0.1046 vs 0.1048 m), servo time constant (t63 0.14-0.16 s) and speeds (tripod 0.212 vs 0.206
-m/s, random commands 0.038 vs 0.038 m/s), at 0.52-0.54 of the CPU per trial.  What the coarser
-step costs: the lift servo holds a load 0.009 rad short instead of 0.005 (the solver converges
-less per step; 60 iterations would restore 200 Hz's figure), and the explicit knee
-spring-damper sits much nearer its stability limit (it explodes from c = 0.023 or k = 1.5 at
-100 Hz, from c = 0.05 or k = 14 at 200 Hz; defaults c = 0.02, k = 1; no explosion at the
-defaults in 180 stress trials).  The committed 3 x 4000-trial Fig. 4 run used 200 Hz.
-
-Axis order (the learners depend on it)
---------------------------------------
-Legs ``L1, L2, L3, R1, R2, R3`` (left then right, front to back); axis ``i = 2 * leg + j`` with
-``j = 0`` lift and ``j = 1`` swing.  So ``axis_names = ("L1_lift", "L1_swing", "L2_lift", ...)``.
-Signs are the same on every leg: lift + = foot up, swing + = foot forward (+x, towards the
-antennae).
-
-World
------
-Gravity -9.81 m/s^2; the ground is an infinite static plane made with
-``createCollisionShape(GEOM_PLANE)`` (lateral friction 1.0), so no data files (``pybullet_data``)
-are needed; ``render_mode="rgb_array"`` adds a checkered, visual-only floor (no collision, and
-bitwise the same physics).  ``numSolverIterations`` 50, self-collision off, no link damping.
-
-Pitfalls met (and handled here)
--------------------------------
-* The import banner goes to **stderr** in pybullet 3.2.7 (stdout in older builds): both fds are
-  silenced around the import.
-* Without ``URDF_USE_INERTIA_FROM_FILE`` PyBullet silently recomputes every inertia from the
-  collision shapes (the collision-less coxa gets ~1e-8 instead of 5.8e-7 kg m^2).
-* ``positionGain`` acts per physics step: the same kp is 20 % slower at 200 Hz than at 240 Hz, so
-  the default kp scales with the rate.  The URDF's joint velocity limit is ignored by
-  ``POSITION_CONTROL`` (measured), and the array form of the motor call has no maxVelocity.
-* The explicit knee spring-damper explodes well inside the isolated-tibia bound c dt / I < 2:
-  the femur and the floating thorax recoil, so a knee torque sees a smaller inertia.  The
-  constructor refuses (c, k) beyond the measured boundary (see ``knee_c``).
-* Bullet clears applied torques after every ``stepSimulation``: the knee torques are re-applied
-  before every physics step, not once per control step.
+Beside it: :mod:`hkrl_edu.hexapod_model`, the robot's facts (names in the learners' axis order,
+limits, the knee's stability bounds) and the scripted :func:`tripod_gait`, all handed out here
+too; :mod:`hkrl_edu.hexapod_world`, the PyBullet side (the client, the ground, the robot, the
+pictures; its world, determinism and the pitfalls met).  Every env owns its own ``DIRECT`` client
+and disconnects on :meth:`HexapodEnv.close`: the module has no global state.
 
 Example
 -------
@@ -78,180 +33,40 @@ from __future__ import annotations
 import contextlib
 import math
 import os
-import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any, ClassVar
 
 import numpy as np
 
+from hkrl_edu import hexapod_world as world
 from hkrl_edu._gymcompat import EnvBase, box, gym, make_rng, whole_steps
-from hkrl_edu._validate import as_finite, check_int, check_nonnegative, check_positive, check_range
+from hkrl_edu._validate import check_int, check_nonnegative, check_positive, check_range
+from hkrl_edu.hexapod_model import (
+    AXIS_LIMITS,
+    AXIS_NAMES,
+    KNEE_INERTIA_FRACTION,
+    KNEE_NAMES,
+    LEGS,
+    LIFT_LIMIT,
+    MAX_SPEED,
+    REST_HEIGHT,
+    SWING_LIMIT,
+    check_knee_stability,
+    tibia_inertia_about_knee,
+    tripod_gait,
+    urdf_path,
+)
+from hkrl_edu.hexapod_world import p
 from hkrl_edu.render import save_gif
 
 __all__ = [
-    "AXIS_LIMITS",
-    "AXIS_NAMES",
-    "KNEE_INERTIA_FRACTION",
-    "LEGS",
-    "LIFT_LIMIT",
-    "REST_HEIGHT",
-    "SWING_LIMIT",
-    "TRIPOD_TITLE",
-    "HexapodEnv",
-    "save_gif",
-    "tripod_gait",
-    "urdf_path",
-    "video",
+    "HexapodEnv", "video", "TRIPOD_TITLE", "save_gif", "tripod_gait", "urdf_path", "AXIS_LIMITS",
+    "AXIS_NAMES", "KNEE_INERTIA_FRACTION", "KNEE_NAMES", "LEGS", "LIFT_LIMIT", "MAX_SPEED",
+    "REST_HEIGHT", "SWING_LIMIT",
 ]
 
 
-# --------------------------------------------------------------------------------------------
-# pybullet import without its banner
-# --------------------------------------------------------------------------------------------
-def _import_pybullet_quietly():
-    """Import pybullet with file descriptors 1 and 2 redirected to /dev/null.
-
-    pybullet's C code prints "pybullet build time: ..." at import (pybullet 3.2.7 writes it to
-    stderr, older builds to stdout).  Redirecting ``sys.stdout`` / ``sys.stderr`` does not catch C
-    output, so we dup2 /dev/null onto fds 1 and 2 around the import, and flush the C stdio buffers
-    before restoring them (otherwise, with a buffered pipe, the banner would appear after the
-    restore).  An ImportError is still raised normally, after the descriptors are restored.
-    """
-    if "pybullet" in sys.modules:
-        return sys.modules["pybullet"]
-    for stream in (sys.stdout, sys.stderr):
-        with contextlib.suppress(AttributeError, OSError, ValueError):  # closed or exotic streams
-            stream.flush()
-    try:
-        saved = [os.dup(1), os.dup(2)]
-    except OSError:  # pragma: no cover - no fds 1/2 (some embedded interpreters)
-        import pybullet
-
-        return pybullet
-    devnull = os.open(os.devnull, os.O_WRONLY)
-    try:
-        os.dup2(devnull, 1)
-        os.dup2(devnull, 2)
-        import pybullet
-    finally:
-        with contextlib.suppress(OSError, AttributeError, TypeError):  # no libc lookup (Windows)
-            import ctypes
-
-            ctypes.CDLL(None).fflush(None)  # flush C stdio while the fds still point to /dev/null
-        for fd, fd_saved in zip((1, 2), saved):
-            os.dup2(fd_saved, fd)
-            os.close(fd_saved)
-        os.close(devnull)
-    return pybullet
-
-
-p = _import_pybullet_quietly()
-
-
-# --------------------------------------------------------------------------------------------
-# constants shared with the URDF
-# --------------------------------------------------------------------------------------------
-#: Leg names, the learners' order: left front to back, then right front to back.
-LEGS: tuple[str, ...] = ("L1", "L2", "L3", "R1", "R2", "R3")
-#: Hip axis names in observation/action order: axis i = 2 * leg + j, j = 0 lift, j = 1 swing.
-AXIS_NAMES: tuple[str, ...] = tuple(f"{leg}_{j}" for leg in LEGS for j in ("lift", "swing"))
-#: Joint limit of the lift axis (up/down movement; LpzRobots coxaJointLimitV), rad.
-LIFT_LIMIT = math.pi / 8
-#: Joint limit of the swing axis (fore/aft movement; LpzRobots coxaJointLimitH), rad.
-SWING_LIMIT = math.pi / 4
-#: (12,) joint limits in axis order: pi/8 for lift, pi/4 for swing.
-AXIS_LIMITS = np.array([LIFT_LIMIT, SWING_LIMIT] * len(LEGS))
-AXIS_LIMITS.setflags(write=False)
-#: Height of the thorax centre in the rest pose (all joint angles 0, feet touching the ground), m.
-REST_HEIGHT = 0.105
-#: Bound of the observation space's angular velocities, rad/s (the default servos stay below
-#: ~15 rad/s; a servo with kp 0.3 reaches ~65 rad/s).  Not enforced: it only declares the space.
-MAX_SPEED = 100.0
-#: The knee spring-damper's stability bounds (see HexapodEnv, ``knee_c``) are those of an
-#: isolated tibia with this fraction of its inertia about the knee: a knee torque also moves the
-#: femur and the floating thorax.  Measured (docs/benchmarks_hexapod.md, c scans at k = 1 and k
-#: scans at c = 0.01 and 0.02, at 100 and 200 Hz and 10-60 solver iterations): every exploding
-#: setting needs a fraction >= 0.814 to be stable as an isolated tibia, so 0.8 refuses them all;
-#: some stable settings reach 0.84.
-KNEE_INERTIA_FRACTION = 0.8
-#: Knee names in leg order.
-KNEE_NAMES: tuple[str, ...] = tuple(f"{leg}_knee" for leg in LEGS)
-
-
-def urdf_path() -> Path:
-    """Path of ``hexapod.urdf``: the installed ``hkrl_edu.urdf`` package data, else repo urdf/."""
-    try:
-        from importlib.resources import files
-
-        candidate = Path(str(files("hkrl_edu.urdf") / "hexapod.urdf"))
-        if candidate.is_file():
-            return candidate
-    except (ImportError, ModuleNotFoundError, TypeError):  # pragma: no cover
-        pass
-    return Path(__file__).resolve().parent.parent / "urdf" / "hexapod.urdf"
-
-
-def _tibia_inertia_about_knee(path: Path) -> float:
-    """I_eff of the tibia (with foot) about the knee axis, from the URDF's inertial block.
-
-    The knee axis is the tibia frame's y axis (URDF axis (0 -1 0)), so
-    I_eff = Iyy + m (x_c^2 + z_c^2) (parallel axes), with (x_c, y_c, z_c) the centre of mass.
-    """
-    import xml.etree.ElementTree as ET
-
-    root = ET.parse(path).getroot()
-    link = next(lk for lk in root.iter("link") if lk.get("name") == "L1_tibia")
-    inertial = link.find("inertial")
-    m = float(inertial.find("mass").get("value"))
-    iyy = float(inertial.find("inertia").get("iyy"))
-    xc, _, zc = (float(v) for v in inertial.find("origin").get("xyz").split())
-    return iyy + m * (xc * xc + zc * zc)
-
-
-# --------------------------------------------------------------------------------------------
-# scripted gait
-# --------------------------------------------------------------------------------------------
-#: Tripod groups: A = L1, R2, L3 at phase 0; B = R1, L2, R3 at phase pi (in LEGS order).
-_TRIPOD_PHASE = np.array([0.0, math.pi, 0.0, math.pi, 0.0, math.pi])
-
-
-def tripod_gait(t, frequency: float = 1.0, amplitude: float = 1.0) -> np.ndarray:
-    """Open-loop tripod gait: the action (12,) at time ``t`` (in command units, [-1, 1]).
-
-    swing_i = A sin(2 pi f t + phi_i), lift_i = A sin(2 pi f t + phi_i + pi/2): the lift leads the
-    swing by a quarter period, so each foot is up while it swings forward and down while it pushes
-    back.  Group A = L1, R2, L3 has phi = 0, group B = R1, L2, R3 has phi = pi, so three legs always
-    stand.  Ideal speed 2 x stride x f with stride = 2 x 0.105 m x sin(A pi / 4); the measured
-    speed is about 0.21 m/s at f = 1 Hz, A = 1 (docs/benchmarks_hexapod.md).
-
-    Parameters
-    ----------
-    t : float or array_like, shape (...)
-        Time in seconds.
-    frequency : float
-        Gait frequency f in Hz, >= 0.
-    amplitude : float
-        A in [0, 1], the fraction of each joint's range.
-
-    Returns
-    -------
-    numpy.ndarray, shape (..., 12)
-        Action in axis order (i = 2 * leg + j, j = 0 lift, j = 1 swing).
-    """
-    f = check_nonnegative("frequency", frequency)
-    a = check_range("amplitude", amplitude, 0.0, 1.0)
-    t = as_finite("t", t)
-    phase = 2.0 * math.pi * f * t[..., None] + _TRIPOD_PHASE  # (..., 6)
-    out = np.empty(phase.shape[:-1] + (12,))
-    out[..., 0::2] = a * np.sin(phase + 0.5 * math.pi)  # lift leads by a quarter period
-    out[..., 1::2] = a * np.sin(phase)  # swing
-    return out
-
-
-# --------------------------------------------------------------------------------------------
-# the environment
-# --------------------------------------------------------------------------------------------
 class HexapodEnv(EnvBase):
     r"""The hexapod walking task of Smith & Herrmann (2011), Section 4.2, gymnasium API.
 
@@ -301,6 +116,17 @@ class HexapodEnv(EnvBase):
     ``"speed"`` (the reward, m/s), ``"base_pos"`` (thorax position (3,), m), ``"t"`` (time since
     the trial's start, s) and, at the end of a trial, ``"mean_speed"`` (m/s).
 
+    Time steps
+    ----------
+    * **physics step** ``physics_dt = 1 / physics_hz`` (default 100 Hz, 10 ms, LpzRobots' default
+      simulation step): one ``stepSimulation``.  The knee spring-damper torques are recomputed
+      and applied before *every* physics step (an explicit spring needs this; Bullet clears
+      applied torques after each step).
+    * **control step** ``control_dt = 1 / control_hz`` (default 50 Hz, 20 ms, the paper's
+      dt = 0.02 s): one :meth:`step`.  The 12 servo targets are set once, then
+      ``substeps = physics_hz / control_hz`` physics steps run (2 at the defaults, 4 at 200 Hz;
+      240 Hz would give 48 Hz control, since 240 / 50 is not an integer).
+
     Parameters
     ----------
     render_mode : None or "rgb_array"
@@ -308,7 +134,8 @@ class HexapodEnv(EnvBase):
         ``ER_TINY_RENDERER``, a camera following the thorax, over a checkered floor (visual only).
     physics_hz : int
         Physics rate, a multiple of ``control_hz`` (default 100, LpzRobots' 10 ms step: 2 substeps
-        per control step; 200 gives 4).
+        per control step; 200 gives 4, as in the committed 3 x 4000-trial Fig. 4 run).  What
+        the rate changes: :mod:`hkrl_edu.hexapod_world`, "Physics rate".
     control_hz : int
         Control rate (default 50 Hz, dt = 0.02 s as in the paper).
     trial_duration : float
@@ -330,16 +157,11 @@ class HexapodEnv(EnvBase):
     knee_c : float
         Knee damping c, N m s / rad (default 0.02).  The spring-damper is explicit (its torque
         comes from the state after the last physics step), so it is stable only for small
-        a = k dt^2 / I and b = c dt / I (I = 1.63e-4 kg m^2, the tibia about the knee).  An
-        isolated tibia on a fixed femur needs b < 2 and a + 2 b < 4; in the robot the femur and
-        the floating thorax recoil, and the measured explosions (stress trials with random,
-        bang-bang and alternating commands, docs/benchmarks_hexapod.md) fit the same bounds
-        with ``KNEE_INERTIA_FRACTION`` = 0.8 of I: b < 1.6 and a + 2 b < 3.2.  Beyond them the
-        constructor raises ValueError.  At 100 Hz that allows c < 0.0211 (k = 1) and
-        k < 1.21 (c = 0.02): the defaults are 5 % inside; c = 0.023 and k = 1.5 explode.  At
-        200 Hz c < 0.0496 and k < 12.8 (c = 0.0505 and k = 14 explode).  Halving c at 100 Hz
-        (0.01: the per-step damping c dt / I of 200 Hz) would restore 200 Hz's margins (c x 2.3,
-        k x 3.5) and passes the same behaviour checks.
+        k dt^2 / I and c dt / I (I = 1.63e-4 kg m^2, the tibia about the knee); beyond the
+        measured bounds (:func:`~hkrl_edu.hexapod_model.check_knee_stability`) the constructor
+        raises ValueError.  At 100 Hz that allows c < 0.0211 (k = 1) and k < 1.21 (c = 0.02): the
+        defaults are 5 % inside (no explosion in 180 stress trials); c = 0.023 and k = 1.5
+        explode.  At 200 Hz c < 0.0496 and k < 12.8 (c = 0.0505 and k = 14 explode).
     knee_rest : float
         Knee rest angle q0, rad, in [-pi/4, pi/4] (default 0: tibia vertical).
     foot_friction : float
@@ -349,12 +171,8 @@ class HexapodEnv(EnvBase):
         Reward window in s (default 1.0); a whole number of control steps.
     num_solver_iterations : int
         Bullet's ``numSolverIterations`` (default 50), the sequential-impulse passes per physics
-        step over the contacts, joint limits and servo motors.  Chosen by the behaviour checks at
-        100 Hz (docs/benchmarks_hexapod.md): 50 passes all of them; 40 and 30 leave the lift
-        servo 0.017 and 0.035 rad short of its target under the leg's weight (check: < 0.01),
-        20 also lets the standing thorax sink 1.4 mm, 10 creeps up to 1.8 mm/s and fails the knee
-        checks.  Each iteration costs about 0.7-1 % of a trial's CPU at 100 Hz (30 would
-        save 14-16 %); 60 matches the servo accuracy of 200 Hz / 50 at +8-10 %.
+        step; 50 passes every behaviour check at 100 Hz, 40 and fewer leave the lift servo short
+        of its target (:mod:`hkrl_edu.hexapod_world`, "World").
     reset_height : float
         Thorax height at reset, m (default 0.15: every foot clears the ground at any hip angle).
     reset_angle_scale : float
@@ -415,6 +233,23 @@ class HexapodEnv(EnvBase):
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
         self.render_mode = render_mode
+        self._set_time_steps(physics_hz, control_hz, trial_duration, speed_window)
+        self._set_servos(servo_force, position_gain, velocity_gain)
+        self._set_robot(knee_k, knee_c, knee_rest, foot_friction, urdf)
+        self.num_solver_iterations = check_int("num_solver_iterations", num_solver_iterations, 1)
+        self.reset_height = check_range("reset_height", reset_height, 0.05, 1.0)
+        self.reset_angle_scale = check_range("reset_angle_scale", reset_angle_scale, 0.0, 1.0)
+        self.reset_velocity = check_nonnegative("reset_velocity", reset_velocity)
+        self.no_restart = bool(no_restart)
+        self.render_width = check_int("render_width", render_width, 16, 4096)
+        self.render_height = check_int("render_height", render_height, 16, 4096)
+        self._make_spaces()
+        self._build_world()
+        self._steps = -1  # no trial yet: step() before reset() raises
+
+    # ----------------------------------------------------------------------- construction
+    def _set_time_steps(self, physics_hz, control_hz, trial_duration, speed_window) -> None:
+        """The physics and control rates, and the trial and reward window in control steps."""
         self.physics_hz = check_int("physics_hz", physics_hz, 10, 10000)
         self.control_hz = check_int("control_hz", control_hz, 1, self.physics_hz)
         if self.physics_hz % self.control_hz:
@@ -431,46 +266,34 @@ class HexapodEnv(EnvBase):
         self.trial_steps = whole_steps("trial_duration", self.trial_duration, self.control_dt)
         self.speed_window = check_positive("speed_window", speed_window)
         self.window_steps = whole_steps("speed_window", self.speed_window, self.control_dt)
+
+    def _set_servos(self, servo_force, position_gain, velocity_gain) -> None:
+        """The hip servos' force and gains (kp by default from the physics rate)."""
         self.servo_force = check_positive("servo_force", servo_force)
         if position_gain is None:
-            position_gain = 7.2 / self.physics_hz
+            position_gain = 7.2 / self.physics_hz  # servo time constant physics_dt / kp = 0.14 s
         self.position_gain = check_range("position_gain", position_gain, 0.0, 1.0, lo_open=True)
         self.velocity_gain = check_range("velocity_gain", velocity_gain, 0.0, 10.0)
+        # the motor call's arguments that never change
+        self._servo_forces = [self.servo_force] * 12
+        self._servo_kp = [self.position_gain] * 12
+        self._servo_kd = [self.velocity_gain] * 12
+        self._zero12 = [0.0] * 12
+
+    def _set_robot(self, knee_k, knee_c, knee_rest, foot_friction, urdf) -> None:
+        """The URDF, the knee spring-damper (refused beyond its stability bounds), the feet."""
         self.knee_k = check_nonnegative("knee_k", knee_k)
         self.knee_c = check_nonnegative("knee_c", knee_c)
         self.knee_rest = check_range("knee_rest", knee_rest, -math.pi / 4, math.pi / 4)
         self.foot_friction = check_nonnegative("foot_friction", foot_friction)
-        self.num_solver_iterations = check_int("num_solver_iterations", num_solver_iterations, 1)
-        self.reset_height = check_range("reset_height", reset_height, 0.05, 1.0)
-        self.reset_angle_scale = check_range("reset_angle_scale", reset_angle_scale, 0.0, 1.0)
-        self.reset_velocity = check_nonnegative("reset_velocity", reset_velocity)
-        self.no_restart = bool(no_restart)
-        self.render_width = check_int("render_width", render_width, 16, 4096)
-        self.render_height = check_int("render_height", render_height, 16, 4096)
         self.urdf = Path(urdf) if urdf is not None else urdf_path()
         if not self.urdf.is_file():
             raise ValueError(f"urdf must be an existing file, got {str(self.urdf)!r}")
+        self.knee_inertia = tibia_inertia_about_knee(self.urdf)
+        check_knee_stability(self.knee_k, self.knee_c, self.physics_hz, self.knee_inertia)
 
-        # stability of the explicit knee spring-damper: b = c dt / I < 2 f and a + 2 b < 4 f
-        # with a = k dt^2 / I (symplectic Euler, an isolated tibia has f = 1; the measured
-        # explosions in the whole robot give f = KNEE_INERTIA_FRACTION)
-        self.knee_inertia = _tibia_inertia_about_knee(self.urdf)
-        dt, inertia, f = self.physics_dt, self.knee_inertia, KNEE_INERTIA_FRACTION
-        c_max = 2.0 * f * inertia / dt
-        if self.knee_c >= c_max:
-            raise ValueError(
-                f"knee_c must lie in [0, {c_max:.4g}) at physics_hz={self.physics_hz} "
-                f"(explicit damper stability c dt / I < {2 * f:g}, I = {inertia:.4g} kg m^2), "
-                f"got {knee_c!r}"
-            )
-        k_max = (4.0 * f - 2.0 * self.knee_c * dt / inertia) * inertia / dt**2
-        if self.knee_k >= k_max:
-            raise ValueError(
-                f"knee_k must lie in [0, {k_max:.4g}) at physics_hz={self.physics_hz} and "
-                f"knee_c={self.knee_c} (explicit spring stability k dt^2/I + 2 c dt/I < "
-                f"{4 * f:g}), got {knee_k!r}"
-            )
-
+    def _make_spaces(self) -> None:
+        """The axes, their rest pose and limits, and the observation and action spaces."""
         self.axis_names = AXIS_NAMES
         self.axis_limits = AXIS_LIMITS.copy()
         self._hip_rest = np.zeros(12)  # rest pose of the hips (all angles 0, see the URDF)
@@ -484,93 +307,17 @@ class HexapodEnv(EnvBase):
         if gym is None:
             self._np_random = None
 
-        self._connect()
-        self._steps = -1  # no trial yet: step() before reset() raises
-        self._closed = False
-
-    # ----------------------------------------------------------------------- construction
-    def _connect(self) -> None:
-        """Create the DIRECT client, the ground and the robot; disable the knees' default motors."""
-        cid = p.connect(p.DIRECT)
-        if cid < 0:  # pragma: no cover
-            raise RuntimeError("pybullet.connect(DIRECT) failed")
-        self._cid = cid
-        p.setPhysicsEngineParameter(
-            fixedTimeStep=self.physics_dt,
-            numSubSteps=0,
-            numSolverIterations=self.num_solver_iterations,
-            deterministicOverlappingPairs=1,
-            physicsClientId=cid,
-        )
-        p.setGravity(0.0, 0.0, -9.81, physicsClientId=cid)
-
-        # ground: an infinite static plane from a GEOM_PLANE collision shape (no data files)
-        plane = p.createCollisionShape(p.GEOM_PLANE, physicsClientId=cid)
-        self._ground = p.createMultiBody(0.0, plane, physicsClientId=cid)
-        p.changeDynamics(self._ground, -1, lateralFriction=1.0, physicsClientId=cid)
-
-        # URDF_USE_INERTIA_FROM_FILE: otherwise PyBullet recomputes inertias from collision shapes
-        self._robot = p.loadURDF(
-            str(self.urdf),
-            [0.0, 0.0, self.reset_height],
-            [0.0, 0.0, 0.0, 1.0],
-            flags=p.URDF_USE_INERTIA_FROM_FILE,
-            physicsClientId=cid,
-        )
-        robot = self._robot
-        index = {}
-        for j in range(p.getNumJoints(robot, physicsClientId=cid)):
-            info = p.getJointInfo(robot, j, physicsClientId=cid)
-            index[info[1].decode()] = j
-        self._hip_idx = [index[name] for name in AXIS_NAMES]
-        self._knee_idx = [index[name] for name in KNEE_NAMES]
-
-        # no sleeping: a resting robot must not freeze (and the sleep timer is hidden state)
-        p.changeDynamics(robot, -1, activationState=p.ACTIVATION_STATE_DISABLE_SLEEPING,
-                         physicsClientId=cid)
-        for j in self._knee_idx:
-            link = j  # link index == joint index in PyBullet
-            p.changeDynamics(robot, link, lateralFriction=self.foot_friction, physicsClientId=cid)
-        # knees are passive: disable the default velocity motor once (force 0) ...
-        p.setJointMotorControlArray(
-            robot, self._knee_idx, p.VELOCITY_CONTROL,
-            targetVelocities=[0.0] * 6, forces=[0.0] * 6, physicsClientId=cid,
-        )
-        # ... and drive the spring-damper by TORQUE_CONTROL every physics step (_simulate).
-
-        # servo arguments that never change
-        self._servo_forces = [self.servo_force] * 12
-        self._servo_kp = [self.position_gain] * 12
-        self._servo_kd = [self.velocity_gain] * 12
-        self._zero12 = [0.0] * 12
-
+    def _build_world(self) -> None:
+        """The PyBullet world, step by step (:mod:`hkrl_edu.hexapod_world`), and its snapshot."""
+        self._cid, self._ground = world.connect(self.physics_dt, self.num_solver_iterations)
+        self._robot, self._hip_idx, self._knee_idx = world.load_robot(
+            self._cid, self.urdf, self.reset_height)
+        world.configure_joints(self._cid, self._robot, self._knee_idx, self.foot_friction)
         if self.render_mode == "rgb_array":
-            self._add_floor_visual()
-
+            world.add_checkered_floor(self._cid)
         # snapshot of the freshly built world: every reset restores it (see reset()).
-        self._initial_state = p.saveState(physicsClientId=cid)
+        self._initial_state = p.saveState(physicsClientId=self._cid)
         self._knee_state = self._hip_state = None
-
-    def _add_floor_visual(self) -> None:
-        """A checkered floor for the images: visual-only bodies (no collision, no mass)."""
-        cid = self._cid
-        tile, n = 0.1, 40  # 4 m x 4 m of 0.1 m tiles around the origin
-        light = p.createVisualShape(p.GEOM_BOX, halfExtents=[n * tile / 2, n * tile / 2, 0.0005],
-                                    rgbaColor=[0.85, 0.85, 0.85, 1], physicsClientId=cid)
-        p.createMultiBody(0.0, -1, light, basePosition=[0, 0, -0.0006], physicsClientId=cid)
-        verts, idx = [], []
-        for i in range(n):
-            for j in range(n):
-                if (i + j) % 2:
-                    continue
-                x0, y0 = (i - n / 2) * tile, (j - n / 2) * tile
-                k = len(verts)
-                verts += [[x0, y0, 0], [x0 + tile, y0, 0], [x0 + tile, y0 + tile, 0],
-                          [x0, y0 + tile, 0]]
-                idx += [k, k + 1, k + 2, k, k + 2, k + 3]
-        dark = p.createVisualShape(p.GEOM_MESH, vertices=verts, indices=idx,
-                                   rgbaColor=[0.45, 0.5, 0.6, 1], physicsClientId=cid)
-        p.createMultiBody(0.0, -1, dark, basePosition=[0, 0, 0.0001], physicsClientId=cid)
 
     # ----------------------------------------------------------------------- gymnasium API
     @property
@@ -601,18 +348,10 @@ class HexapodEnv(EnvBase):
         Notes
         -----
         A full reset works in place (no reload, no ``resetSimulation``): it restores the in-memory
-        snapshot of the freshly built world (``restoreState`` of a ``saveState`` taken right
-        after loading, 0.1 ms) and then sets the random hip angles and velocities with
-        ``resetJointState``.  The snapshot includes Bullet's contact manifolds (the cached contact
-        points whose impulses warm-start the solver), so nothing of the previous trial survives,
-        and ``reset(seed=s)`` followed by the same actions gives bitwise-identical observations
-        whatever the env did before (tests/test_hexapod.py checks this after other trials, across
-        two envs and across processes).  Two more settings serve the same end: sleeping is
-        disabled (a sleep timer is hidden state) and ``deterministicOverlappingPairs=1`` sorts
-        the broadphase pairs.  (Measured: a plain ``resetBasePositionAndOrientation`` +
-        ``resetJointState`` reset was bitwise reproducible too, even after a flipped robot,
-        because PyBullet drops a teleported body's cached contacts; the snapshot makes this
-        independent of that implementation detail.)
+        snapshot of the freshly built world and then sets the random hip angles and velocities
+        with ``resetJointState``, so ``reset(seed=s)`` followed by the same actions gives
+        bitwise-identical observations whatever the env did before (:mod:`hkrl_edu.hexapod_world`,
+        "Determinism").
         """
         self._check_open()
         if gym is not None:
@@ -634,12 +373,7 @@ class HexapodEnv(EnvBase):
             p.resetJointState(robot, j, qj, qdj, physicsClientId=cid)
         for j in self._knee_idx:
             p.resetJointState(robot, j, self.knee_rest, 0.0, physicsClientId=cid)
-        # hold the start angles until the first action arrives
-        p.setJointMotorControlArray(
-            robot, self._hip_idx, p.POSITION_CONTROL, targetPositions=q.tolist(),
-            targetVelocities=self._zero12, forces=self._servo_forces,
-            positionGains=self._servo_kp, velocityGains=self._servo_kd, physicsClientId=cid,
-        )
+        self._set_servo_targets(q.tolist())  # hold the start angles until the first action
         self._read_joints()
         self._start_trial()
         return self._observation(), self._info()
@@ -680,12 +414,8 @@ class HexapodEnv(EnvBase):
             raise ValueError(f"action must be finite (no NaN or inf), got {action!r}")
         # servo targets: a_i * limit_i (+ rest), a clipped to [-1, 1]
         target = (self._hip_rest + np.clip(a, -1.0, 1.0) * self.axis_limits).tolist()
+        self._set_servo_targets(target)
         cid, robot = self._cid, self._robot
-        p.setJointMotorControlArray(
-            robot, self._hip_idx, p.POSITION_CONTROL, targetPositions=target,
-            targetVelocities=self._zero12, forces=self._servo_forces,
-            positionGains=self._servo_kp, velocityGains=self._servo_kd, physicsClientId=cid,
-        )
         self._simulate(self.substeps)
         self._hip_state = p.getJointStates(robot, self._hip_idx, physicsClientId=cid)
 
@@ -706,6 +436,14 @@ class HexapodEnv(EnvBase):
         if truncated:
             info["mean_speed"] = self._speed_sum / n
         return self._observation(), speed, False, truncated, info
+
+    def _set_servo_targets(self, target: list[float]) -> None:
+        """The 12 hip servos' target angles (rad, axis order), held until the next call."""
+        p.setJointMotorControlArray(
+            self._robot, self._hip_idx, p.POSITION_CONTROL, targetPositions=target,
+            targetVelocities=self._zero12, forces=self._servo_forces,
+            positionGains=self._servo_kp, velocityGains=self._servo_kd, physicsClientId=self._cid,
+        )
 
     def _simulate(self, nsteps: int) -> None:
         """Run ``nsteps`` physics steps with the knee spring-damper torque applied before each."""
@@ -774,23 +512,9 @@ class HexapodEnv(EnvBase):
         self._check_open()
         if self.render_mode != "rgb_array":
             return None
-        cid = self._cid
-        target = list(p.getBasePositionAndOrientation(self._robot, physicsClientId=cid)[0])
+        target = list(p.getBasePositionAndOrientation(self._robot, physicsClientId=self._cid)[0])
         target[2] = 0.05
-        view = p.computeViewMatrixFromYawPitchRoll(
-            cameraTargetPosition=target, distance=0.7, yaw=30.0, pitch=-30.0, roll=0.0,
-            upAxisIndex=2, physicsClientId=cid,
-        )
-        proj = p.computeProjectionMatrixFOV(
-            fov=60.0, aspect=self.render_width / self.render_height, nearVal=0.02, farVal=10.0,
-            physicsClientId=cid,
-        )
-        _, _, rgba, _, _ = p.getCameraImage(
-            self.render_width, self.render_height, view, proj,
-            renderer=p.ER_TINY_RENDERER, physicsClientId=cid,
-        )
-        img = np.asarray(rgba, dtype=np.uint8).reshape(self.render_height, self.render_width, 4)
-        return img[:, :, :3].copy()
+        return world.camera_image(self._cid, target, self.render_width, self.render_height)
 
     def _check_open(self) -> None:
         if self._cid is None:
@@ -808,6 +532,7 @@ class HexapodEnv(EnvBase):
         # at interpreter shutdown the pybullet module may already be torn down
         with contextlib.suppress(Exception):
             self.close()
+
 
 
 # --------------------------------------------------------------------------------------------
