@@ -59,9 +59,13 @@ MODULE_EXCEPTIONS = {
     "hkrl_edu/pendulum.py": (550, "params, simulate, closed forms and the env read top to bottom as "
                                   "Gymnasium's pendulum.py; about half is docstrings; the stepper, "
                                   "the batched task and the drawing are out already"),
+    "hkrl_edu/hexapod.py": (600, "the env as Gymnasium's env files: imports, then HexapodEnv (465 "
+                                 "lines), whose docstring is the task's documentation (spaces, "
+                                 "reward, time steps, 20 arguments), then video(); the robot's "
+                                 "facts and the PyBullet world are out already"),
 }
 #: Not measured while another piece of work rewrites it (issue 14).
-NOT_MEASURED = ("hkrl_edu/hexapod.py",)
+NOT_MEASURED = ()
 
 #: No function or method over this many lines, its docstring included, unless named below.
 MAX_FUNCTION_LINES = 80
