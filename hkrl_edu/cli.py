@@ -63,13 +63,8 @@ def _add_run_args(p: argparse.ArgumentParser, what: str, count_name: str, config
                         "(repeatable), e.g. --set eps_C=0.1")
 
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
-        prog="hkrl-edu",
-        description="Homeokinetic Reinforcement Learning (Smith & Herrmann 2011), equation by "
-                    "equation: experiments, figures and teaching material.")
-    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-
+def _add_equations(sub) -> None:
+    """``hkrl-edu equations``: the equation registry."""
     p = sub.add_parser("equations", help="list the equation registry (label, function, test, "
                                           "notebook section)",
                        description="Print the registry of the paper's equations.")
@@ -78,11 +73,17 @@ def build_parser() -> argparse.ArgumentParser:
                    help="developers: regenerate hkrl_edu/equation_map.json (the test and notebook "
                         "columns) from the source checkout's tests/ and notebooks/")
 
+
+def _add_pendulum(sub) -> None:
+    """``hkrl-edu pendulum``: Fig. 2."""
     p = sub.add_parser("pendulum", help="reproduce Fig. 2: pendulum swing-up, rl vs hk",
                        description="Reproduce the paper's Fig. 2 (pendulum swing-up). Writes "
                                    "OUT/pendulum.csv, OUT/pendulum.png and OUT/pendulum.json.")
     _add_run_args(p, "pendulum", "experiments", PendulumConfig, "runs/pendulum")
 
+
+def _add_hexapod(sub) -> None:
+    """``hkrl-edu hexapod``: Fig. 4."""
     p = sub.add_parser("hexapod", help="reproduce Fig. 4: hexapod walking, rl vs hk",
                        description="Reproduce the paper's Fig. 4 (hexapod walking). Writes "
                                    "OUT/hexapod.csv, OUT/hexapod.png and OUT/hexapod.json.")
@@ -90,6 +91,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-restart", action="store_true",
                    help="one continuous run: no resets between trials (beyond the paper)")
 
+
+def _add_quickstart(sub) -> None:
+    """``hkrl-edu quickstart``: both experiments at the classroom scale."""
     p = sub.add_parser("quickstart", help="a few-minute version of both experiments, with figures",
                        description="Run a classroom-scale version of Fig. 2 and Fig. 4 and write "
                                    "their figures to OUT.")
@@ -103,6 +107,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="overwrite the results already in --out")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
 
+
+def _add_video(sub) -> None:
+    """``hkrl-edu video TASK``: a GIF of a checkpoint's behaviour, or the free / scripted motion."""
     p = sub.add_parser("video", help="render a GIF: the behaviour learned in a checkpoint, or the "
                                       "free pendulum / the scripted tripod gait",
                        description="Render an animation of one of the two tasks as a GIF. With "
@@ -134,6 +141,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="seed of the start state (default: 0; with --checkpoint, the hexapod "
                         "starts as the run's next trial would and the pendulum hangs at rest)")
 
+
+def _add_assignment(sub) -> None:
+    """``hkrl-edu assignment make|grade``: course assignments."""
     p = sub.add_parser("assignment", help="make student notebooks or grade submissions",
                        description="Course assignments from the reference notebooks "
                                    "(docs/teaching.md).")
@@ -163,6 +173,21 @@ def build_parser() -> argparse.ArgumentParser:
                          "hidden tests)")
     pg.add_argument("--seed", type=_nonneg_int, default=None,
                     help="seed of the graded cases (default HKRL_EDU_GRADE_SEED, else 2011)")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The ``hkrl-edu`` parser: one function above adds each sub-command, in ``--help``'s order."""
+    parser = argparse.ArgumentParser(
+        prog="hkrl-edu",
+        description="Homeokinetic Reinforcement Learning (Smith & Herrmann 2011), equation by "
+                    "equation: experiments, figures and teaching material.")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    _add_equations(sub)
+    _add_pendulum(sub)
+    _add_hexapod(sub)
+    _add_quickstart(sub)
+    _add_video(sub)
+    _add_assignment(sub)
     return parser
 
 
@@ -272,33 +297,56 @@ def cli_hexapod(args) -> int:
     return 0
 
 
+def _free_pendulum_gif(out, **kw):
+    from hkrl_edu.pendulum import video
+
+    return video(out, **kw)
+
+
+def _tripod_gif(out, **kw):
+    from hkrl_edu.experiments.video import HEXAPOD_GIF
+    from hkrl_edu.hexapod import video
+
+    return video(out, fps=HEXAPOD_GIF["fps"], colours=HEXAPOD_GIF["colours"], **kw)
+
+
+def _learned_pendulum_gif(checkpoint, out, **kw):
+    from hkrl_edu.experiments.video import pendulum_video
+
+    return pendulum_video(checkpoint, out, **kw)
+
+
+def _learned_hexapod_gif(checkpoint, out, **kw):
+    from hkrl_edu.experiments.video import hexapod_video
+
+    return hexapod_video(checkpoint, out, **kw)
+
+
+#: ``hkrl-edu video TASK``, per task: the option that picks a checkpoint's row, the GIF without
+#: --checkpoint (the free swing, the scripted tripod gait) and the GIF of a checkpoint's row.
+_VIDEOS = {
+    "pendulum": ("experiment", _free_pendulum_gif, _learned_pendulum_gif),
+    "hexapod": ("run", _tripod_gif, _learned_hexapod_gif),
+}
+
+
 def cli_video(args) -> int:
     """``hkrl-edu video``: a checkpoint's learned behaviour, or the free / scripted motion."""
-    import importlib
-
-    row = {"hexapod": "run", "pendulum": "experiment"}
-    other = "pendulum" if args.task == "hexapod" else "hexapod"
-    if getattr(args, row[other]) is not None:
-        raise ValueError(f"--{row[other]} applies to the {other}, not to the {args.task} "
-                         f"(use --{row[args.task]})")
+    row, scripted, learned = _VIDEOS[args.task]
+    for other, (other_row, _, _) in _VIDEOS.items():
+        if other != args.task and getattr(args, other_row) is not None:
+            raise ValueError(f"--{other_row} applies to the {other}, not to the {args.task} "
+                             f"(use --{row})")
     kw = {} if args.seconds is None else {"seconds": args.seconds}
     if args.checkpoint is None:
         given = [f"--{n}" for n in ("run", "experiment", "policy") if getattr(args, n) is not None]
         if given:
             raise ValueError(f"{', '.join(given)}: only with --checkpoint")
-        mod = importlib.import_module(f"hkrl_edu.{args.task}")
-        if args.task == "hexapod":
-            from hkrl_edu.experiments.video import HEXAPOD_GIF
-
-            kw.update(fps=HEXAPOD_GIF["fps"], colours=HEXAPOD_GIF["colours"])
-        path = mod.video(args.out, seed=args.seed or 0, **kw)
+        path = scripted(args.out, seed=args.seed or 0, **kw)
     else:
-        from hkrl_edu.experiments import video
-
-        make = video.hexapod_video if args.task == "hexapod" else video.pendulum_video
-        kw[row[args.task]] = getattr(args, row[args.task])
-        path = make(args.checkpoint, args.out, policy=args.policy or "training", seed=args.seed,
-                    **kw)
+        kw[row] = getattr(args, row)
+        path = learned(args.checkpoint, args.out, policy=args.policy or "training", seed=args.seed,
+                       **kw)
     from PIL import Image
 
     with Image.open(path) as gif:

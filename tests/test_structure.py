@@ -69,9 +69,7 @@ NOT_MEASURED = ()
 
 #: No function or method over this many lines, its docstring included, unless named below.
 MAX_FUNCTION_LINES = 80
-FUNCTION_EXCEPTIONS = {
-    "hkrl_edu/cli.py::build_parser": "one argparse table of every sub-command and option",
-}
+FUNCTION_EXCEPTIONS: dict[str, str] = {}
 
 
 def _measured(path: Path) -> bool:
