@@ -24,9 +24,21 @@ from hkrl_edu._validate import check_nonnegative
 __all__ = ["wrap_angle", "mv", "affine", "solve", "eye", "clip", "sech2", "rate", "row_mask"]
 
 
+#: 2 pi, the period of :func:`wrap_angle`.
+TWO_PI = 2.0 * np.pi
+
+
 def wrap_angle(theta):
-    """Wrap an angle to [-pi, pi): ``(theta + pi) mod 2 pi - pi``, in float64.  Broadcasts."""
-    return np.mod(np.asarray(theta, dtype=float) + np.pi, 2.0 * np.pi) - np.pi
+    """Wrap an angle to [-pi, pi): ``(theta + pi) mod 2 pi - pi``, in float64.  Broadcasts.
+
+    The mod is numpy's (``np.mod``: the result has the divisor's sign), computed as numpy computes
+    it, the exact ``fmod`` plus 2 pi where that is negative, but without ``np.mod``'s floor
+    division: the same bits, in about three quarters of the time (this runs on every NGnet
+    evaluation of the pendulum).
+    """
+    # mod(t, 2 pi) = fmod(t, 2 pi) (exact) + 2 pi where it is negative;  wrap = mod(theta + pi) - pi
+    m = np.fmod(np.asarray(theta, dtype=float) + np.pi, TWO_PI)
+    return np.where(m < 0.0, m + TWO_PI, m) - np.pi
 
 
 def mv(A, v):
@@ -70,7 +82,8 @@ def sech2(z):
     (tanh^2 is within 1e-8 of 1 there); this form has no cancellation and does not overflow.
     """
     e = np.exp(-2.0 * np.abs(z))
-    return 4.0 * e / ((1.0 + e) * (1.0 + e))
+    one_e = 1.0 + e
+    return 4.0 * e / (one_e * one_e)
 
 
 def rate(name, value):

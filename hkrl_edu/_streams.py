@@ -67,22 +67,27 @@ class RowStreams:
         ``rows`` is a boolean mask of shape (B,) or an index array; rows not drawing get zeros and
         their streams do not advance.
         """
-        if rows is None:
-            idx = self._rows
-        else:
-            r = np.asarray(rows)
-            idx = np.flatnonzero(r) if r.dtype == bool else r.astype(int)
+        if rows is None:  # the hot path: every row draws
+            if (self.pos >= self.block).any():
+                for i in np.flatnonzero(self.pos >= self.block):
+                    self._refill(i)
+            out = self.buf[self._rows, self.pos]
+            self.pos += 1
+            return out
+        r = np.asarray(rows)
+        idx = np.flatnonzero(r) if r.dtype == bool else r.astype(int)
         for i in idx[self.pos[idx] >= self.block]:
-            self.starts[i] = self.gens[i].bit_generator.state
-            self.buf[i] = self.gens[i].standard_normal((self.block, self.size))
-            self.pos[i] = 0
-        if rows is None:
-            out = self.buf[idx, self.pos]
-        else:
-            out = np.zeros((self.batch, self.size))
-            out[idx] = self.buf[idx, self.pos[idx]]
+            self._refill(i)
+        out = np.zeros((self.batch, self.size))
+        out[idx] = self.buf[idx, self.pos[idx]]
         self.pos[idx] += 1
         return out
+
+    def _refill(self, i) -> None:
+        """Row ``i``'s next block of draws (its generator state before it is kept)."""
+        self.starts[i] = self.gens[i].bit_generator.state
+        self.buf[i] = self.gens[i].standard_normal((self.block, self.size))
+        self.pos[i] = 0
 
     def get_state(self) -> dict:
         """Generator states, block starts and positions: small (the blocks are drawn again)."""

@@ -324,7 +324,7 @@ class ActorCritic:
         b = self.features(x)
         V = self.value(b)
         r = as_finite("r", r)
-        mask = self.valid & np.asarray(learn, dtype=bool)
+        mask = self.valid if learn is True else self.valid & np.asarray(learn, dtype=bool)
         # Eq. (11) with V(t - dt) as computed at the previous step
         delta = np.where(mask, td_error_euler(r, V, self.V_prev, self.dt, self.tau), 0.0)
         if mask.any():

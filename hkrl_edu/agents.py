@@ -57,8 +57,11 @@ class PendulumSensors:
         return obs
 
     def hk_input(self, obs):
-        phi = wrap_angle(obs[..., 0] - np.pi)
-        return np.stack([phi / np.pi, obs[..., 1] / self.omega_scale], axis=-1)
+        x = np.empty(np.shape(obs)[:-1] + (2,))
+        # phi = wrap(theta - pi), the angle from the hanging position; x = (phi / pi, omega / scale)
+        x[..., 0] = wrap_angle(obs[..., 0] - np.pi) / np.pi
+        x[..., 1] = obs[..., 1] / self.omega_scale
+        return x
 
 
 class HexapodSensors:

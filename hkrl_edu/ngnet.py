@@ -59,14 +59,15 @@ class Grid:
     widths: tuple
     periodic: tuple
 
-    @property
+    @cached_property
     def dims(self) -> int:
         """Number of input dimensions D."""
         return len(self.centres)
 
-    @property
+    @cached_property
     def axes(self) -> tuple:
-        """Leading shape of independent NGnets (``()`` for a single one)."""
+        """Leading shape of independent NGnets (``()`` for a single one); read on every step, so
+        computed once (the grid is immutable)."""
         return np.shape(self.centres[0])[:-1]
 
     @property
@@ -170,9 +171,10 @@ def _factor(x, centres, width, periodic, with_grad):
     if periodic:
         diff = wrap_angle(diff)
     q = diff / width
-    # shift by the max exponent for numerical safety
-    logits = -q * q
-    a = np.exp(logits - logits.max(axis=-1, keepdims=True))
+    # a_k = exp(-q_k^2 - max_j(-q_j^2)) = exp(min_j q_j^2 - q_k^2): the exponents shifted by their
+    # max for numerical safety (negation is exact, so these are the bits of the shifted logits)
+    sq = q * q
+    a = np.exp(_min_last(sq) - sq)
     b = a / a.sum(axis=-1, keepdims=True)
     if not with_grad:
         return b, None
@@ -181,10 +183,24 @@ def _factor(x, centres, width, periodic, with_grad):
     return b, b * (gk - (b * gk).sum(axis=-1, keepdims=True))
 
 
+def _min_last(a):
+    """``a.min(axis=-1, keepdims=True)``, computed on a copy with the last axis first.
+
+    numpy reduces a short last axis one row at a time (slow for the pendulum's 100 rows of 15
+    centres), but a first axis element-wise across rows; the minimum is exact either way.
+    """
+    return np.minimum.reduce(np.ascontiguousarray(np.moveaxis(a, -1, 0)), axis=0)[..., None]
+
+
 def _outer(factors):
+    """prod_d b^(d) over all index combinations, (..., n_0 n_1 ...): the basis of Eq. (2).
+
+    Each entry is one product of two numbers, so every way of forming them gives the same bits;
+    einsum's outer product is the cheapest of them at the pendulum's sizes (50 x 15 x 15).
+    """
     b = factors[0]
     for f in factors[1:]:
-        b = (b[..., :, None] * f[..., None, :]).reshape(*b.shape[:-1], -1)
+        b = np.einsum("...i,...j->...ij", b, f).reshape(*b.shape[:-1], -1)
     return b
 
 

@@ -16,6 +16,8 @@ N(0, 1) increments has stationary variance :math:`(\Delta t/\tau_n)/(2 - \Delta 
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from hkrl_edu._numerics import row_mask
@@ -53,10 +55,19 @@ def coloured_noise_step(n, N, dt: float, tau_n: float = TAU_N):
     ndarray
         :math:`n_{t+\Delta t}`.
     """
+    a, b = _ou_coefficients(float(dt), float(tau_n))
+    # n_{t + dt} = a n_t + sqrt(1 - a^2) N_t
+    return a * np.asarray(n) + b * np.asarray(N)
+
+
+@functools.lru_cache(maxsize=16)
+def _ou_coefficients(dt, tau_n):
+    """(a, sqrt(1 - a^2)) with a = exp(-dt / tau_n), checked and computed once per (dt, tau_n)
+    (every control step asks for the same two numbers)."""
     check_positive("dt", dt)
     check_positive("tau_n", tau_n)
     a = np.exp(-dt / tau_n)
-    return a * np.asarray(n) + np.sqrt(1.0 - a * a) * np.asarray(N)
+    return a, np.sqrt(1.0 - a * a)
 
 
 class ColouredNoise:
