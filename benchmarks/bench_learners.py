@@ -7,6 +7,11 @@
    NGnet (features, output), the learning rules (TD error, critic, actor; HK updates) and the rest.
 2. Hexapod (Fig. 4): env.step alone against env.step + learner.step, measured side by side in the
    same process on the same trajectory length (the issue's target: the learner adds <= 15 %).
+3. Fig. 2's ratio (issue 14, section 3; ``--fig2-ratio`` runs this part alone): the Fig. 2 loop
+   (PendulumSwingUpBatch.step + Learner.step, B = 50) against the integration-only loop over the
+   same steps (the env alone, replaying the commands the learner chose), interleaved, best of
+   ``--repeats``, in wall and in CPU time (the CPU time of this process is the steadier figure on a
+   loaded machine). The target: at most 2.0x.
 """
 
 from __future__ import annotations
@@ -24,10 +29,11 @@ import numpy as np
 from hkrl_edu.experiments import HexapodConfig, PendulumConfig
 
 GROUPS = {
-    "solver (pendulum.simulate)": ("pendulum.py",),
+    "solver (pendulum.simulate)": ("pendulum.py", "pendulum_batch.py", "_dop853.py"),
     "NGnet (Eq. 2)": ("ngnet.py",),
     "actor-critic rules (Eq. 1, 3, 11, 12, sigma)": ("actor_critic.py",),
-    "homeokinetic probe (Eq. 5-10, dC, dC0, dD)": ("homeokinesis.py",),
+    "homeokinetic probe (Eq. 5-10, dC, dC0, dD)": ("homeokinesis.py", "hk_controller.py",
+                                                   "hk_params.py"),
     "coloured noise": ("noise.py",),
     "agents / loop": ("agents.py", "_streams.py", "fig2.py"),
 }
@@ -70,6 +76,76 @@ def profile_pendulum(controller: str, B: int, steps: int):
         else:
             split["numpy / other"] += v[2]
     return wall / steps * 1e6, {g: 100 * t / total for g, t in split.items()}
+
+
+def fig2_ratio(controller: str, B: int = 50, steps: int = 2000, repeats: int = 3) -> dict:
+    """Fig. 2's loop against the integration-only loop over the same steps, side by side.
+
+    The Fig. 2 loop is the pendulum job's: env.step, the done rows reset, learner.step (its
+    commands recorded); the integration-only loop steps a fresh env from the same start states
+    with those commands (the same integrations and resets, no learner). Interleaved, ``repeats``
+    times. Returns the best per-step times (us, wall and CPU) of both loops and their ratios.
+    """
+    from hkrl_edu.pendulum_batch import PendulumSwingUpBatch
+
+    cfg = PendulumConfig()
+    best = {"full_wall": np.inf, "full_cpu": np.inf, "env_wall": np.inf, "env_cpu": np.inf}
+
+    def clocks():
+        return time.perf_counter(), time.process_time()
+
+    for _ in range(repeats):
+        env = PendulumSwingUpBatch(B, cfg.params())
+        learner = cfg.learner(controller, B)
+        rngs = [np.random.default_rng(i) for i in range(B)]
+        obs = env.reset(rngs)
+        learner.start_trial()
+        u = learner.step(obs, np.zeros(B), learn=False, learn_probe=False)
+        commands = []
+        w0, c0 = clocks()
+        for _ in range(steps):
+            commands.append(u)
+            obs, r, done, info = env.step(u)
+            obs_new = env.reset(rngs, rows=done) if done.any() else None
+            u = learner.step(obs, r, learn_probe=~info["penalised"], new_trial=done,
+                             obs_new=obs_new)
+        w1, c1 = clocks()
+        best["full_wall"] = min(best["full_wall"], w1 - w0)
+        best["full_cpu"] = min(best["full_cpu"], c1 - c0)
+        env = PendulumSwingUpBatch(B, cfg.params())
+        rngs = [np.random.default_rng(i) for i in range(B)]
+        env.reset(rngs)
+        w0, c0 = clocks()
+        for u in commands:
+            _, _, done, _ = env.step(u)
+            if done.any():
+                env.reset(rngs, rows=done)
+        w1, c1 = clocks()
+        best["env_wall"] = min(best["env_wall"], w1 - w0)
+        best["env_cpu"] = min(best["env_cpu"], c1 - c0)
+    out = {k: v / steps * 1e6 for k, v in best.items()}
+    out["ratio_wall"] = best["full_wall"] / best["env_wall"]
+    out["ratio_cpu"] = best["full_cpu"] / best["env_cpu"]
+    return out
+
+
+def fig2_ratio_lines(steps: int, repeats: int) -> list[str]:
+    """The markdown table of :func:`fig2_ratio` for both controllers, with the load."""
+    import os
+
+    load0 = os.getloadavg()
+    lines = ["| controller | Fig. 2 loop, wall / CPU (us per step) | integration-only loop, wall / "
+             "CPU (us per step) | ratio, wall | ratio, CPU |", "|---|---|---|---|---|"]
+    for c in ("rl", "hk"):
+        m = fig2_ratio(c, 50, steps, repeats)
+        lines.append(f"| {c} | {m['full_wall']:.0f} / {m['full_cpu']:.0f} | {m['env_wall']:.0f} / "
+                     f"{m['env_cpu']:.0f} | {m['ratio_wall']:.2f}x | {m['ratio_cpu']:.2f}x |")
+        print(lines[-1], flush=True)
+    load1 = os.getloadavg()
+    lines += ["", f"B = 50, {steps} control steps, best of {repeats}; load average (1/5/15 min) "
+              f"{'/'.join(f'{v:.2f}' for v in load0)} before, "
+              f"{'/'.join(f'{v:.2f}' for v in load1)} after, {os.cpu_count()} logical CPUs."]
+    return lines
 
 
 def hexapod_overhead(controller: str, steps: int, repeats: int = 3, runs: int = 1,
@@ -117,7 +193,13 @@ def main(argv=None):
     ap.add_argument("--runs", type=int, nargs="+", default=[1, 5, 10],
                     help="hexapod runs per batched learner")
     ap.add_argument("--out", type=Path, default=Path("docs/benchmarks_learners.md"))
+    ap.add_argument("--repeats", type=int, default=3, help="repeats of the Fig. 2 ratio (best kept)")
+    ap.add_argument("--fig2-ratio", action="store_true",
+                    help="only Fig. 2's ratio to the integration-only loop: print its table")
     args = ap.parse_args(argv)
+    if args.fig2_ratio:
+        print("\n".join(fig2_ratio_lines(args.steps, args.repeats)))
+        return
     import os
 
     load0 = os.getloadavg()[0]
@@ -144,6 +226,8 @@ def main(argv=None):
             a, b, pct = hexapod_overhead(c, args.hex_steps, runs=R)
             lines.append(f"| {c} | {R} | {a:.0f} | {b:.0f} | {pct:+.1f} % |")
             print(lines[-1], flush=True)
+    lines += ["", "### Fig. 2: the loop against the integration-only loop over the same steps", ""]
+    lines += fig2_ratio_lines(args.steps, args.repeats)
     lines[2] = (f"Load average at start {load0:.2f}, at end {os.getloadavg()[0]:.2f} (a load above "
                 "the 2 CPUs means the timings include waiting for a core; the side-by-side ratios "
                 "are more robust than the absolute times).")
