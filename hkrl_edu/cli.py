@@ -191,9 +191,41 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _interrupt(signum, frame):
+    raise KeyboardInterrupt(f"signal {signum}")
+
+
+def _stop_on_signals() -> dict | None:
+    """SIGTERM (``kill``) and SIGINT stop a run as Ctrl-C does: at once, keeping its checkpoints.
+
+    A process started in the background by a non-interactive shell inherits SIGINT ignored, and
+    Python's default SIGTERM ends it without cleanup; both are mapped to KeyboardInterrupt here.
+    """
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        return None  # handlers can only be set from the main thread (e.g. tests in threads)
+    old = {sig: signal.getsignal(sig) for sig in (signal.SIGTERM, signal.SIGINT)}
+    signal.signal(signal.SIGTERM, _interrupt)
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    return old
+
+
 def main(argv: list[str] | None = None) -> int:
+    import signal
+
     parser = build_parser()
     args = parser.parse_args(argv)
+    saved = _stop_on_signals() if args.command in _EXPERIMENTS else None
+    try:
+        return _main(args)
+    finally:
+        for sig, handler in (saved or {}).items():
+            signal.signal(sig, handler)
+
+
+def _main(args) -> int:
     try:
         return _dispatch(args) or 0
     except ValueError as exc:

@@ -530,3 +530,29 @@ def test_fig4_figure_of_a_short_run_has_data_in_every_panel():
         assert any(len(line.get_xdata()) >= 2 for line in ax.get_lines()), ax.get_ylabel()
     assert "over 3 trials" in fig.axes[1].get_ylabel()
     plt.close(fig)
+
+
+def test_kill_stops_a_run_like_ctrl_c_and_resume_completes_it(tmp_path):
+    # a run started in the background by a script has SIGINT ignored; `kill` (SIGTERM) must still
+    # stop it through its checkpoints, and --resume must end with the uninterrupted CSV
+    import signal
+    import subprocess
+    import time as _time
+
+    args = ["--experiments", "2", "--trials", "40", "--controller", "rl", "--no-progress",
+            "--set", "trial_duration=2.0", "--set", "checkpoint_steps=20"]
+    assert main(["pendulum", *args, "--out", str(tmp_path / "full")]) == 0
+    out = tmp_path / "part"
+    proc = subprocess.Popen([sys.executable, "-m", "hkrl_edu", "pendulum", *args, "--out", str(out)],
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN),
+                            stderr=subprocess.PIPE, text=True)
+    deadline = _time.time() + 60
+    while not list((out / "parts").glob("*.ckpt")) and _time.time() < deadline:
+        _time.sleep(0.05)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err  # the run (4000 steps) outlasts its first checkpoint (20)
+    assert "continue with --resume" in err
+    assert not (out / "pendulum.csv").exists()
+    assert main(["pendulum", *args, "--out", str(out), "--resume"]) == 0
+    assert (out / "pendulum.csv").read_text() == (tmp_path / "full" / "pendulum.csv").read_text()
