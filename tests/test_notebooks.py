@@ -316,3 +316,20 @@ def test_nbplots_label_their_axes_and_keep_legends_off_the_data():
     x0, x1 = panels[0].get_xlim()
     assert np.isclose(x1 - x0, 2 * AXIS_LIMITS[0] * 15 / 14), "the lift axis spans +-pi/8 plus half a cell"
     plt.close(fig)
+
+
+def test_student_notebooks_show_formulas_but_no_reference_source(tmp_path):
+    # issue 16: the student version shows each equation's formula, never its code
+    from hkrl_edu.cli import main
+
+    assert main(["assignment", "make", str(ROOT / "notebooks"), "--out", str(tmp_path)]) == 0
+    students = sorted(tmp_path.glob("*.ipynb"))
+    assert len(students) == len(NOTEBOOKS)
+    for path in students:
+        for cell in json.loads(path.read_text(encoding="utf-8"))["cells"]:
+            src = "".join(cell["source"])
+            if cell["cell_type"] != "code":
+                continue
+            assert "getsource" not in src and ".source()" not in src, (path.name, src[:120])
+            # show(label) renders formula plus source: only its formula (.latex) may be used
+            assert not re.search(r"\bshow\([^)]*\)(?!\.latex)", src), (path.name, src[:120])
