@@ -211,8 +211,7 @@ class Learner:
             K = self.hk.begin_trial(self.sensors.hk_input(obs), rows, noise=self._draw(rows))
             probe = np.where(pr, K.reshape(self.out_shape), probe)
         else:
-            idx = np.flatnonzero(rows)
-            N = self._draw(rows)[idx].reshape((len(idx),) + self.out_shape[1:])
+            N = self._draw(rows)[rows].reshape((int(rows.sum()),) + self.out_shape[1:])
             probe = np.where(pr, self.noise.reset(rows=rows, N=N), probe)
         return b, V, probe
 
@@ -223,10 +222,8 @@ class Learner:
             self.hk.reset_history(rows)
         else:
             r = np.ones(self.batch, dtype=bool) if rows is None else np.asarray(rows, dtype=bool)
-            idx = np.flatnonzero(r)
-            N = self._draw(r)[idx].reshape((len(idx),) + self.out_shape[1:])
-            self.noise.reset(rows=r if rows is not None else None,
-                             N=N if rows is not None else N.reshape(self.out_shape))
+            N = self._draw(r)[r].reshape((int(r.sum()),) + self.out_shape[1:])
+            self.noise.reset(rows=r, N=N)  # each row's stationary draw from its own stream
 
     # -- checkpoints ----------------------------------------------------------------------------
     def get_state(self) -> dict:
