@@ -56,3 +56,21 @@ def test_fig4_test_counts_runs_above_the_best_rl_run():
     assert t["hk_above_best_rl"] == 2 and t["n_hk"] == 3 and t["n_rl"] == 3
     assert t["significant"] == (t["mann_whitney"]["p"] < 0.05)
     assert t["mann_whitney"]["U"] == 6.0
+
+
+def test_hexapod_summary_holds_the_pre_registered_test_per_window():
+    from hkrl_edu.experiments import summarise_hexapod
+
+    T = 4000
+    rl = np.tile(np.linspace(0.02, 0.04, T), (10, 1)) + np.arange(10)[:, None] * 1e-4
+    hk = rl + 0.02 + np.arange(10)[::-1, None] * 1e-4  # every hk run above every rl run
+    s = summarise_hexapod({"rl": rl, "hk": hk})
+    assert set(s["hk"]["test"]) == {"1-200", "1801-2000", "3801-4000"} and "test" not in s["rl"]
+    t = s["hk"]["test"]["3801-4000"]
+    assert t["mann_whitney"]["U"] == 100.0 and t["mann_whitney"]["n_hk"] == 10
+    assert t["mann_whitney"]["p"] == pytest.approx(1 / math.comb(20, 10)) and t["significant"]
+    assert t["hk_above_best_rl"] == 10
+    assert t["ratio_of_means"]["ratio"] == pytest.approx(hk[:, 3800:].mean() / rl[:, 3800:].mean())
+    # one run per controller: no test (and a single run has no interval)
+    one = summarise_hexapod({"rl": rl[:1], "hk": hk[:1]})
+    assert "test" not in one["hk"] and one["hk"]["windows"]["1-200"]["ci95"] is None
