@@ -63,7 +63,7 @@ def test_hexapod_summary_holds_the_pre_registered_test_per_window():
 
     T = 4000
     rl = np.tile(np.linspace(0.02, 0.04, T), (10, 1)) + np.arange(10)[:, None] * 1e-4
-    hk = rl + 0.02 + np.arange(10)[::-1, None] * 1e-4  # every hk run above every rl run
+    hk = rl + 0.02 + np.arange(10)[:, None] * 1e-4  # every hk run above every rl run, no ties
     s = summarise_hexapod({"rl": rl, "hk": hk})
     assert set(s["hk"]["test"]) == {"1-200", "1801-2000", "3801-4000"} and "test" not in s["rl"]
     t = s["hk"]["test"]["3801-4000"]
