@@ -74,3 +74,13 @@ def test_hexapod_summary_holds_the_pre_registered_test_per_window():
     # one run per controller: no test (and a single run has no interval)
     one = summarise_hexapod({"rl": rl[:1], "hk": hk[:1]})
     assert "test" not in one["hk"] and one["hk"]["windows"]["1-200"]["ci95"] is None
+
+
+def test_mann_whitney_uses_the_tie_corrected_approximation_only_with_ties():
+    from scipy.stats import mannwhitneyu
+
+    tied = mann_whitney_greater([2.0, 3.0, 3.0], [1.0, 2.0, 3.0])
+    assert tied["method"] == "asymptotic"
+    ref = mannwhitneyu([2.0, 3.0, 3.0], [1.0, 2.0, 3.0], alternative="greater", method="asymptotic")
+    assert tied["p"] == pytest.approx(ref.pvalue) and tied["U"] == ref.statistic
+    assert mann_whitney_greater([2.0, 3.5, 3.0], [1.0, 2.5, 0.5])["method"] == "exact"
