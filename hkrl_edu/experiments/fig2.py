@@ -7,6 +7,7 @@ import sys
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
+from typing import ClassVar
 
 import numpy as np
 
@@ -15,6 +16,7 @@ from hkrl_edu.actor_critic import ActorCriticParams
 from hkrl_edu.agents import CONTROLLERS, Learner, PendulumSensors
 from hkrl_edu.experiments.checkpoints import read_row_checkpoints, restore_rows, save_rows
 from hkrl_edu.experiments.runner import (
+    Scaled,
     _check_controllers,
     _check_resume_config,
     _check_stop,
@@ -40,7 +42,7 @@ __all__ = ["SCALES", "PendulumConfig", "pendulum_job", "run_pendulum", "summaris
 
 
 @dataclass
-class PendulumConfig:
+class PendulumConfig(Scaled):
     """Fig. 2: pendulum swing-up.  Defaults: the paper's caption; Doya (2000) where it is silent."""
 
     # -- scale --
@@ -83,12 +85,9 @@ class PendulumConfig:
     hk_omega_scale: float = 2 * np.pi  #: the HK sees omega / hk_omega_scale
     hk_timing: str = "lpz"         #: dC time indices: "lpz" (g, g', x at z_t) or "paper" (at z_{t-1})
 
-    @classmethod
-    def at_scale(cls, scale: str = "paper", **overrides) -> PendulumConfig:
-        """The named preset ``scale`` (:data:`SCALES`), with any field overridden."""
-        if scale not in SCALES:
-            raise ValueError(f"scale must be one of {sorted(SCALES)}, got {scale!r}")
-        return cls(**{**SCALES[scale], **overrides})
+    #: the presets: the paper's protocol (the defaults) and the classroom's 10 experiments x 60
+    #: trials, RL's fast rise and the combined controller's slow start (about a minute on 2 cores)
+    SCALES: ClassVar[dict] = {"paper": {}, "classroom": dict(experiments=10, trials=60, batch_size=10)}
 
     def __post_init__(self):
         from hkrl_edu._validate import check_int, check_positive
@@ -278,6 +277,5 @@ def summarise_pendulum(data: dict, cfg: PendulumConfig) -> dict:
     return out
 
 
-#: The two scales of PendulumConfig (shared/DESIGN.md, "Scales"): "paper" is the dataclass's defaults, the
-#: paper's protocol; "classroom" is 10 experiments x 60 trials: RL's fast rise and the combined controller's slow start (about a minute on 2 cores).
-SCALES = {"paper": {}, "classroom": dict(experiments=10, trials=60, batch_size=10)}
+#: The presets of PendulumConfig (:class:`~hkrl_edu.experiments.runner.Scaled`).
+SCALES = PendulumConfig.SCALES

@@ -8,6 +8,7 @@ import sys
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
+from typing import ClassVar
 
 import numpy as np
 
@@ -16,6 +17,7 @@ from hkrl_edu.actor_critic import ActorCriticParams
 from hkrl_edu.agents import CONTROLLERS, Learner
 from hkrl_edu.experiments.checkpoints import read_row_checkpoints, restore_rows, save_rows
 from hkrl_edu.experiments.runner import (
+    Scaled,
     _check_controllers,
     _check_resume_config,
     _check_stop,
@@ -40,7 +42,7 @@ __all__ = ["SCALES", "HexapodConfig", "hexapod_job", "run_hexapod", "summarise_h
 
 
 @dataclass
-class HexapodConfig:
+class HexapodConfig(Scaled):
     """Fig. 4: hexapod walking.  Defaults: the paper where it speaks (4000 trials x 3 runs, 20 s
     trials, eps_C = 0.1, 15 x 15 per-axis NGnets); our measured choices where it is silent."""
 
@@ -79,12 +81,9 @@ class HexapodConfig:
                                    #: fixed point that a noise-free controller never leaves
     hk_timing: str = "lpz"         #: dC time indices: "lpz" (g, g', x at z_t) or "paper" (at z_{t-1})
 
-    @classmethod
-    def at_scale(cls, scale: str = "paper", **overrides) -> HexapodConfig:
-        """The named preset ``scale`` (:data:`SCALES`), with any field overridden."""
-        if scale not in SCALES:
-            raise ValueError(f"scale must be one of {sorted(SCALES)}, got {scale!r}")
-        return cls(**{**SCALES[scale], **overrides})
+    #: the presets: the paper's protocol (the defaults) and the classroom's 2 runs x 6 trials of
+    #: 10 s, the first trials only, which do not show the full run's ordering (docs/results.md)
+    SCALES: ClassVar[dict] = {"paper": {}, "classroom": dict(runs=2, trials=6, trial_duration=10.0)}
 
     def __post_init__(self):
         from hkrl_edu._validate import check_int, check_positive
@@ -378,6 +377,5 @@ def summarise_hexapod(data: dict) -> dict:
     return out
 
 
-#: The two scales of HexapodConfig (shared/DESIGN.md, "Scales"): "paper" is the dataclass's defaults, the
-#: paper's protocol; "classroom" is 2 runs x 6 trials of 10 s: the first trials only, which do not show the full run's ordering (docs/results.md).
-SCALES = {"paper": {}, "classroom": dict(runs=2, trials=6, trial_duration=10.0)}
+#: The presets of HexapodConfig (:class:`~hkrl_edu.experiments.runner.Scaled`).
+SCALES = HexapodConfig.SCALES

@@ -30,6 +30,7 @@ import shutil
 import sys
 import threading
 from pathlib import Path
+from typing import ClassVar
 
 import numpy as np
 
@@ -45,6 +46,24 @@ def _check_controllers(controllers) -> tuple:
         raise ValueError("controllers must name at least one of 'rl', 'hk'")
     return controllers
 
+
+
+class Scaled:
+    """Mixin of the config dataclasses: the named presets ``SCALES`` of a config class.
+
+    ``SCALES["paper"]`` is empty (the dataclass's defaults are the paper's protocol); the other
+    entries override fields (shared/DESIGN.md, "Scales"). The CLI's ``--scale``, the quickstart,
+    the notebooks and the tests build their configs with :meth:`at_scale`.
+    """
+
+    SCALES: ClassVar[dict] = {"paper": {}}
+
+    @classmethod
+    def at_scale(cls, scale: str = "paper", **overrides):
+        """The named preset ``scale``, with any field overridden."""
+        if scale not in cls.SCALES:
+            raise ValueError(f"scale must be one of {sorted(cls.SCALES)}, got {scale!r}")
+        return cls(**{**cls.SCALES[scale], **overrides})
 
 
 def config_from_overrides(cls, base: dict, overrides: list[str]):
