@@ -556,3 +556,23 @@ def test_kill_stops_a_run_like_ctrl_c_and_resume_completes_it(tmp_path):
     assert not (out / "pendulum.csv").exists()
     assert main(["pendulum", *args, "--out", str(out), "--resume"]) == 0
     assert (out / "pendulum.csv").read_text() == (tmp_path / "full" / "pendulum.csv").read_text()
+
+
+def test_hexapod_jobs_start_the_slower_controller_first_batch_by_batch():
+    cfg = HexapodConfig(runs=10, batch_size=5)
+    assert cfg.jobs() == [("hk", 0, 5), ("rl", 0, 5), ("hk", 5, 5), ("rl", 5, 5)]
+    assert HexapodConfig(runs=3, batch_size=5, controllers=("rl",)).jobs() == [("rl", 0, 3)]
+
+
+def test_hexapod_resume_with_another_batch_size(tmp_path):
+    base = dict(runs=3, trials=3, trial_duration=1.0, checkpoint_trials=1)
+    run_hexapod(HexapodConfig(batch_size=3, **base), tmp_path / "full", progress=False)
+    part = tmp_path / "part"
+    cfg3 = HexapodConfig(batch_size=3, **base)
+    prepare_out(part, False, False, "hexapod")
+    _check_resume_config(part, "hexapod", cfg3)
+    for controller, stop in (("hk", 1), ("rl", 2)):
+        with pytest.raises(KeyboardInterrupt):
+            hexapod_job(cfg3, controller, 0, 3, str(part), False, stop_after_trials=stop)
+    run_hexapod(HexapodConfig(batch_size=2, **base), part, resume=True, progress=False)
+    assert (part / "hexapod.csv").read_text() == (tmp_path / "full" / "hexapod.csv").read_text()

@@ -124,9 +124,15 @@ class HexapodConfig(Scaled):
                           trial_duration=self.trial_duration, no_restart=self.no_restart)
 
     def jobs(self):
-        """(controller, first run, batch size) for every job, so that rl and hk progress together."""
+        """(controller, first run, batch size) for every job, in the order they are started.
+
+        Batch by batch, so that rl and hk progress together, and within a batch the slower
+        controller first (hk: its learner costs more per step, docs/benchmarks.md): the longest
+        jobs start first and the workers end together. The order changes no number.
+        """
+        slow_first = sorted(self.controllers, key=lambda c: c != "hk")
         return [(c, start, size) for start, size in batch_ranges(self.runs, self.batch_size)
-                for c in self.controllers]
+                for c in slow_first]
 
 
 HEXAPOD_HEADER = "controller,run,trial,mean_speed"
