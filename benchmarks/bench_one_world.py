@@ -19,7 +19,8 @@ def world(n_robots, spacing=5.0):
     cid = p.connect(p.DIRECT)
     p.setGravity(0, 0, -9.81, physicsClientId=cid)
     p.setPhysicsEngineParameter(fixedTimeStep=0.01, numSolverIterations=50, physicsClientId=cid)
-    p.loadURDF("plane.urdf", physicsClientId=cid) if False else p.createMultiBody(0, p.createCollisionShape(p.GEOM_PLANE, physicsClientId=cid), physicsClientId=cid)
+    plane = p.createCollisionShape(p.GEOM_PLANE, physicsClientId=cid)
+    p.createMultiBody(0, plane, physicsClientId=cid)
     for k in range(n_robots):
         p.loadURDF(str(urdf_path()), [k * spacing, 0, 0.15], physicsClientId=cid)
     return cid
@@ -33,5 +34,6 @@ one = [world(R)]
 many = [world(1) for _ in range(R)]
 a, b = [], []
 for rep in range(3):
-    a.append(run(one)); b.append(run(many))
+    a.append(run(one))
+    b.append(run(many))
 print(f"load {os.getloadavg()[0]:.2f}; {R} robots in one world: {min(a):.0f} us per physics step; {R} worlds of one robot: {min(b):.0f} us (ratio {min(a)/min(b):.2f})")
