@@ -335,3 +335,19 @@ def test_coloured_noise_default_correlation_time_is_tau_n():
 
     assert ColouredNoise((2,)).tau_n == TAU_N == 0.1
     assert inspect.signature(coloured_noise_step).parameters["tau_n"].default == TAU_N
+
+
+def test_row_mask_reads_none_masks_and_indices_and_names_the_parameter():
+    from hkrl_edu._numerics import row_mask
+
+    np.testing.assert_array_equal(row_mask(None, (3,)), [True, True, True])
+    m = np.array([True, False, True])
+    assert row_mask(m, (3,)) is m
+    np.testing.assert_array_equal(row_mask(np.array([2, -3, 2]), (3,)), [True, False, True])
+    np.testing.assert_array_equal(row_mask(np.array([], dtype=int), (3,)), [False] * 3)
+    with pytest.raises(ValueError, match=r"rows_x.*\(3,\)"):
+        row_mask(np.array([True, False]), (3,), name="rows_x")
+    with pytest.raises(ValueError, match=r"rows.*\[-3, 2\]"):
+        row_mask(np.array([3]), (3,))
+    with pytest.raises(ValueError, match="rows"):
+        row_mask("all", (3,))
