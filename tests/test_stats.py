@@ -84,3 +84,29 @@ def test_mann_whitney_uses_the_tie_corrected_approximation_only_with_ties():
     ref = mannwhitneyu([2.0, 3.0, 3.0], [1.0, 2.0, 3.0], alternative="greater", method="asymptotic")
     assert tied["p"] == pytest.approx(ref.pvalue) and tied["U"] == ref.statistic
     assert mann_whitney_greater([2.0, 3.5, 3.0], [1.0, 2.5, 0.5])["method"] == "exact"
+
+
+def test_wilson_interval_known_values():
+    from hkrl_edu.experiments.stats import wilson_interval
+
+    lo, hi = wilson_interval(10, 20)  # p = 0.5, n = 20: 0.299-0.701 (tables)
+    assert lo == pytest.approx(0.2993, abs=1e-4) and hi == pytest.approx(0.7007, abs=1e-4)
+    lo, hi = wilson_interval(20, 20)
+    assert hi == pytest.approx(1.0) and lo == pytest.approx(0.8389, abs=1e-4)
+
+
+def test_protocol_agreement_counts_seeds_ordered_as_the_full_run():
+    from hkrl_edu.experiments.stats import protocol_agreement
+
+    T = 100
+    rl = np.full((6, T), 0.03)
+    hk = np.tile(np.linspace(0.0, 0.06, T), (6, 1))  # below rl for the first half, above after
+    hk[4:] = 0.0  # the third seed (runs 4, 5 at 2 runs per seed) never overtakes
+    late = protocol_agreement({"rl": rl, "hk": hk}, runs=2, trials=100, window=20, full=1)
+    assert (late["seeds"], late["agree"]) == (3, 2) and late["fraction"] == pytest.approx(2 / 3)
+    early = protocol_agreement({"rl": rl, "hk": hk}, runs=2, trials=40, window=20, full=1)
+    assert early["agree"] == 0  # a short protocol sees only the start, where rl leads
+    one = protocol_agreement({"rl": rl, "hk": hk}, runs=1, trials=100, window=20, full=-1)
+    assert (one["seeds"], one["agree"]) == (6, 2)
+    with pytest.raises(ValueError, match="trials"):
+        protocol_agreement({"rl": rl, "hk": hk}, runs=2, trials=200, window=20, full=1)

@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 __all__ = ["t_interval", "fmt_interval", "mann_whitney_greater", "bootstrap_ratio_ci",
-           "fig4_test", "occupancy_entropy"]
+           "fig4_test", "occupancy_entropy", "wilson_interval", "protocol_agreement"]
 
 
 def t_interval(values) -> float | None:
@@ -93,3 +93,37 @@ def occupancy_entropy(counts) -> np.ndarray:
     with np.errstate(divide="ignore", invalid="ignore"):
         h = -np.where(p > 0, p * np.log2(p), 0.0).sum(-1)
     return h
+
+
+def wilson_interval(k: int, n: int, z: float = 1.959964) -> tuple[float, float]:
+    """Wilson score 95 % interval of a proportion k / n (n >= 1)."""
+    p = k / n
+    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+    return float(centre - half), float(centre + half)
+
+
+def protocol_agreement(data: dict, runs: int, trials: int, window: int, full: int) -> dict:
+    """How often a short protocol orders the two controllers as the full run does.
+
+    ``data = {"rl": (N, T), "hk": (N, T)}`` holds the per-trial speeds of N independent runs per
+    controller (T >= ``trials``). The runs are cut into N // ``runs`` seeds of ``runs`` runs each;
+    a seed's protocol keeps each run's first ``trials`` trials (a shorter run is a prefix of a
+    longer one: the same learner, trial for trial, so one long collection serves every length)
+    and orders hk against rl by the mean over the last ``window`` of them. ``full`` is +1 if the
+    full run has hk above rl, -1 if below. Returns the number of seeds, how many agree, the
+    fraction and its Wilson 95 % interval.
+    """
+    if full not in (1, -1):
+        raise ValueError(f"full must be +1 (hk above rl) or -1 (below), got {full!r}")
+    rl, hk = np.asarray(data["rl"], float), np.asarray(data["hk"], float)
+    n = min(len(rl), len(hk)) // runs
+    if n < 1 or trials > min(rl.shape[1], hk.shape[1]) or not 1 <= window <= trials:
+        raise ValueError(f"need runs <= {min(len(rl), len(hk))}, trials <= the data's "
+                         f"{min(rl.shape[1], hk.shape[1])} and 1 <= window <= trials; got runs "
+                         f"{runs}, trials {trials}, window {window}")
+    last = slice(trials - window, trials)
+    m_rl = rl[: n * runs, last].mean(axis=1).reshape(n, runs).mean(axis=1)
+    m_hk = hk[: n * runs, last].mean(axis=1).reshape(n, runs).mean(axis=1)
+    agree = int((np.sign(m_hk - m_rl) == full).sum())
+    return {"seeds": n, "agree": agree, "fraction": agree / n, "ci95": wilson_interval(agree, n)}
