@@ -34,6 +34,7 @@ from hkrl_edu.experiments.runner import (
     run_jobs,
 )
 from hkrl_edu.experiments.stats import fig4_test, occupancy_entropy, t_interval
+from hkrl_edu.experiments.trial import run_trial
 from hkrl_edu.hk_controller import HomeokineticParams
 from hkrl_edu.ngnet import Grid
 
@@ -214,17 +215,16 @@ class _HexapodJob:
         self.cells = _occupancy_cells(self.grid)
         self.counts = np.zeros((size, 12, self.grid.size), dtype=np.int64)
         self.trial = np.zeros(size, dtype=int)  # each run's finished trials
-        self.rewards = np.zeros(size)
         self.envs = []
 
     def start(self, saved: dict) -> None:
         """Every run's first trial, then the saved state of the runs that have one."""
         cfg, runs, size = self.cfg, self.runs, len(self.runs)
         self.envs = [cfg.env() for _ in runs]
-        self.obs = np.stack([env.reset(seed=trial_seed(cfg.seed, r, 0))[0].astype(float)
-                             for env, r in zip(self.envs, runs)])
+        obs = np.stack([env.reset(seed=trial_seed(cfg.seed, r, 0))[0].astype(float)
+                        for env, r in zip(self.envs, runs)])
         self.learner.start_trial()
-        self.u = self.learner.step(self.obs, np.zeros(size), learn=False, learn_probe=False)
+        self.u = self.learner.step(obs, np.zeros(size), learn=False, learn_probe=False)
 
         def restore(i, row):
             self.trial[i], self.u[i], self.counts[i] = row["trial"], row["u"], row["counts"]
@@ -234,37 +234,28 @@ class _HexapodJob:
         self.lines = restore_rows(self.learner, saved, runs, restore)
 
     def run_trial(self, csv) -> None:
-        """One trial of every run: control steps until the trials end, then the next trial's start.
+        """One trial of every run, then the next trial's start (:func:`~.trial.run_trial`).
 
         The learner learns from every transition, the last one included, and chooses the first
         command of the next trial on its first observation (no update spans two trials).
         """
-        cfg, envs, obs, learner = self.cfg, self.envs, self.obs, self.learner
-        idx12 = np.arange(12)
-        truncated = np.zeros(len(envs), dtype=bool)
-        while True:
-            for i, env in enumerate(envs):
-                o, self.rewards[i], _, truncated[i], info = env.step(self.u[i])
-                obs[i] = o
-                if truncated[i] and self.trial[i] < cfg.trials:
-                    line = f"{self.controller},{self.runs[i]},{self.trial[i] + 1},{info['mean_speed']:.6f}"
-                    csv.write(line)
-                    self.lines[i].append(line)
-            x = learner.sensors.net_input(obs)
+        cfg, idx12 = self.cfg, np.arange(12)
+
+        def count(obs):  # the occupancy of the (theta, omega) cells, per axis
+            x = self.learner.sensors.net_input(obs)
             for i in np.flatnonzero(self.trial < cfg.trials):
                 self.counts[i, idx12, _occupancy_index(x[i], self.grid, self.cells)] += 1
-            if truncated.any():
-                break
-            self.u = learner.step(obs, self.rewards.copy())
-        if not truncated.all():
-            raise RuntimeError("the runs of a batch must end their trials together")
+
+        res = run_trial(self.envs, self.learner, u=self.u, on_step=count,
+                        next_seeds=[trial_seed(cfg.seed, r, int(k) + 1)
+                                    for r, k in zip(self.runs, self.trial)],
+                        restart=not cfg.no_restart)
+        for i in np.flatnonzero(self.trial < cfg.trials):
+            line = f"{self.controller},{self.runs[i]},{self.trial[i] + 1},{res.speed[i]:.6f}"
+            csv.write(line)
+            self.lines[i].append(line)
         self.trial += 1
-        # the next trial (with no_restart the env keeps the robot where it is and only starts a
-        # new 20 s window; the learner then starts no new trial)
-        obs_new = np.stack([env.reset(seed=trial_seed(cfg.seed, r, int(k)))[0].astype(float)
-                            for env, r, k in zip(envs, self.runs, self.trial)])
-        new = None if cfg.no_restart else np.ones(len(envs), dtype=bool)
-        self.u = learner.step(obs, self.rewards.copy(), new_trial=new, obs_new=obs_new)
+        self.u = res.u
 
     def checkpoint(self, path: Path) -> None:
         # at a trial boundary: the learner has already chosen each new trial's first command u

@@ -4,7 +4,8 @@
 :class:`~hkrl_edu.agents.Learner` of R rows until their trial ends, in the order the Fig. 4 job
 uses: every env steps on its row's command, then the learner learns from the R transitions and
 chooses the next commands. ``benchmarks/probe_anatomy.py`` (the gait of a learned policy) and
-``benchmarks/bench_learners.py`` (the learner's overhead on the env) run their trials with it.
+``benchmarks/bench_learners.py`` (the learner's overhead on the env) and the Fig. 4 job itself
+run their trials with it.
 """
 
 from __future__ import annotations
@@ -33,7 +34,8 @@ class TrialResult:
 
 
 def run_trial(envs, learner, seeds=None, *, learn: bool = True, record=(), u=None,
-              next_seeds=None, on_step=None, max_steps: int | None = None) -> TrialResult:
+              next_seeds=None, restart: bool = True, on_step=None,
+              max_steps: int | None = None) -> TrialResult:
     """Run one trial of the envs ``envs`` with the batched ``learner`` (one row per env).
 
     Parameters
@@ -57,6 +59,9 @@ def run_trial(envs, learner, seeds=None, *, learn: bool = True, record=(), u=Non
         At the trial's end reset env i with ``seeds=next_seeds[i]`` and let the learner's last
         step start the new trials there (``new_trial``, ``obs_new``): it learns from the last
         transition and returns the next trial's first command in ``u``.
+    restart : bool, default True
+        With ``next_seeds``: whether the learner starts new trials there. False for a run without
+        restarts (``no_restart``), whose envs keep the robot and only open a new window.
     on_step : callable, optional
         ``on_step(obs)`` after every control step, on the (R, obs_dim) observations reached.
     max_steps : int, optional
@@ -102,7 +107,7 @@ def run_trial(envs, learner, seeds=None, *, learn: bool = True, record=(), u=Non
         if truncated.any() and next_seeds is not None:
             obs_new = np.stack([env.reset(seed=s)[0].astype(float)
                                 for env, s in zip(envs, next_seeds)])
-            new = np.ones(R, dtype=bool)
+            new = np.ones(R, dtype=bool) if restart else None
         else:
             new = obs_new = None
         u = learner.step(obs, rewards.copy(), learn=learn, learn_probe=learn, new_trial=new,
