@@ -84,13 +84,7 @@ def run_trial(envs, learner, seeds=None, *, learn: bool = True, record=(), u=Non
     rec = {name: [] for name in record}
     rewards, speed, truncated, steps = np.zeros(R), np.full(R, np.nan), np.zeros(R, bool), 0
     while not truncated.any() and (max_steps is None or steps < max_steps):
-        ac = learner.ac  # what the command u was made of
-        for name, value in (("u", u), ("probe", ac.p_prev)):
-            if name in rec:
-                rec[name].append(np.array(value))
-        for name, fn, arg in (("actor", ac.actor, ac.b_prev), ("sigma", ac.sigma, ac.V_prev)):
-            if name in rec:
-                rec[name].append(fn(arg))
+        _record_command(rec, learner.ac, u)
         for i, env in enumerate(envs):
             o, rewards[i], _, truncated[i], info = env.step(u[i])
             obs[i] = o
@@ -115,3 +109,13 @@ def run_trial(envs, learner, seeds=None, *, learn: bool = True, record=(), u=Non
     return TrialResult(speed=speed, steps=steps,
                        records={k: np.array(v) for k, v in rec.items()},
                        u=u if next_seeds is not None else None)
+
+
+def _record_command(rec: dict, ac, u) -> None:
+    """Append to ``rec`` what the command ``u`` was made of (the names ``rec`` asks for)."""
+    for name, value in (("u", u), ("probe", ac.p_prev)):
+        if name in rec:
+            rec[name].append(np.array(value))
+    for name, fn, arg in (("actor", ac.actor, ac.b_prev), ("sigma", ac.sigma, ac.V_prev)):
+        if name in rec:
+            rec[name].append(fn(arg))
