@@ -576,3 +576,25 @@ def test_hexapod_resume_with_another_batch_size(tmp_path):
             hexapod_job(cfg3, controller, 0, 3, str(part), False, stop_after_trials=stop)
     run_hexapod(HexapodConfig(batch_size=2, **base), part, resume=True, progress=False)
     assert (part / "hexapod.csv").read_text() == (tmp_path / "full" / "hexapod.csv").read_text()
+
+
+def test_kill_with_worker_processes_starts_no_queued_job(tmp_path):
+    # with 2 worker processes and 4 jobs, a kill must end the two running jobs and start neither
+    # of the queued ones (a worker that caught the signal in its job used to go on with the next)
+    import signal
+    import subprocess
+    import time as _time
+
+    out = tmp_path / "k"
+    args = ["pendulum", "--experiments", "4", "--trials", "200", "--controller", "rl",
+            "--workers", "2", "--no-progress", "--set", "batch_size=1", "--set",
+            "trial_duration=2.0", "--set", "checkpoint_steps=20", "--out", str(out)]
+    proc = subprocess.Popen([sys.executable, "-m", "hkrl_edu", *args], stderr=subprocess.PIPE,
+                            text=True)
+    deadline = _time.time() + 60
+    while len(list((out / "parts").glob("*.ckpt"))) < 2 and _time.time() < deadline:
+        _time.sleep(0.05)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    assert sorted(p.name for p in (out / "parts").glob("*.csv")) == ["rl_0-0.csv", "rl_1-1.csv"]

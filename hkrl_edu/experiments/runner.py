@@ -274,6 +274,17 @@ def _stop_workers(executor) -> None:
         proc.join(10)
 
 
+def _worker_signals() -> None:
+    """A worker process ends at once on SIGTERM (its parent's :func:`_stop_workers`) and leaves
+    Ctrl-C (SIGINT, sent to the whole terminal group) to its parent, which stops it that way. A
+    worker that inherited the CLI's SIGTERM -> KeyboardInterrupt handler would instead catch it
+    in its job and go on with the next queued one."""
+    import signal
+
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 def run_jobs(func, jobs: list, out: Path, total_rows: int, *, executor=None, workers: int = 1,
              progress: bool = True, desc: str = "trials", on_poll=None):
     """Run ``func(*job)`` for every job on ``executor`` with a progress bar over finished trials.
@@ -289,7 +300,7 @@ def run_jobs(func, jobs: list, out: Path, total_rows: int, *, executor=None, wor
     own = executor is None
     if own:
         executor = (cf.ThreadPoolExecutor(1) if workers == 1
-                    else cf.ProcessPoolExecutor(workers))
+                    else cf.ProcessPoolExecutor(workers, initializer=_worker_signals))
     parts = [Path(out) / "parts" / f"{_job_name(job)}.csv" for job in jobs]
     bar = None
     if progress:
