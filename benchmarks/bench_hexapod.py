@@ -191,21 +191,11 @@ def mean_speed(actions_fn, seed=0, trial=20.0, **env_kw) -> dict:
 
 
 def servo_step(axis: int) -> dict:
-    env = HexapodEnv(reset_angle_scale=0.0, reset_velocity=0.0, reset_height=0.5)
-    try:
-        env.reset(seed=0)
-        p.createConstraint(env.robot_id, -1, -1, -1, p.JOINT_FIXED, [0, 0, 0], [0, 0, 0],
-                           [0, 0, 0.5], physicsClientId=env.client_id)
-        a = np.zeros(12)
-        a[axis] = 1.0
-        target = env.axis_limits[axis]
-        q = np.array([env.step(a)[0][axis] for _ in range(50)])
-        t = np.arange(1, 51) * env.control_dt
-        return {"axis": env.axis_names[axis], "target": target,
-                "t63": t[np.argmax(q >= 0.632 * target)], "t95": t[np.argmax(q >= 0.95 * target)],
-                "err_1s": abs(q[-1] - target)}
-    finally:
-        env.close()
+    """The servo table's row: :func:`servo_check` at the env's defaults, with the axis and target."""
+    env = HexapodEnv()
+    name, target = env.axis_names[axis], env.axis_limits[axis]
+    env.close()
+    return dict(servo_check(axis), axis=name, target=target)
 
 
 # ------------------------------------------------------------------------------------ step study

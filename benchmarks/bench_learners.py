@@ -39,16 +39,22 @@ GROUPS = {
 }
 
 
-def _pendulum_loop(controller: str, B: int, steps: int):
+def _pendulum_start(cfg, controller: str, B: int):
+    """A batch of B pendulums and learners at their first trial, with its first command."""
     from hkrl_edu.pendulum_batch import PendulumSwingUpBatch
 
-    cfg = PendulumConfig()
     env = PendulumSwingUpBatch(B, cfg.params())
     learner = cfg.learner(controller, B)
     rngs = [np.random.default_rng(i) for i in range(B)]
-    obs = env.reset(rngs)
     learner.start_trial()
-    u = learner.step(obs, np.zeros(B), learn=False, learn_probe=False)
+    u = learner.step(env.reset(rngs), np.zeros(B), learn=False, learn_probe=False)
+    return env, learner, rngs, u
+
+
+def _pendulum_loop(controller: str, B: int, steps: int):
+
+    cfg = PendulumConfig()
+    env, learner, rngs, u = _pendulum_start(cfg, controller, B)
     for _ in range(steps):
         obs, r, done, info = env.step(u)
         obs_new = env.reset(rngs, rows=done) if done.any() else None
@@ -95,12 +101,7 @@ def fig2_ratio(controller: str, B: int = 50, steps: int = 2000, repeats: int = 3
         return time.perf_counter(), time.process_time()
 
     for _ in range(repeats):
-        env = PendulumSwingUpBatch(B, cfg.params())
-        learner = cfg.learner(controller, B)
-        rngs = [np.random.default_rng(i) for i in range(B)]
-        obs = env.reset(rngs)
-        learner.start_trial()
-        u = learner.step(obs, np.zeros(B), learn=False, learn_probe=False)
+        env, learner, rngs, u = _pendulum_start(cfg, controller, B)
         commands = []
         w0, c0 = clocks()
         for _ in range(steps):
