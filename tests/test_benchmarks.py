@@ -74,6 +74,23 @@ def test_partial_report_reads_rows_to_the_checkpoint_and_gives_t_intervals(tmp_p
     assert "| 3-4 |" in text and "| 5-6 |" not in text
 
 
+def test_read_parts_takes_a_run_saved_by_two_batchings_from_its_most_advanced_file(tmp_path):
+    # a run first batched as 0-9, then resumed as 0-4: rl_0-4 (sorted first) holds 3 trials of
+    # runs 0 and 1, rl_0-9 the 2 it had reached before; --resume continues the 3, so must the report
+    from hkrl_edu.experiments.checkpoints import write_row_checkpoint
+
+    parts = tmp_path / "parts"
+    parts.mkdir()
+    for job, trials, level in (("rl_0-4", 3, 1.0), ("rl_0-9", 2, 7.0)):
+        rows = "".join(f"rl,{r},{t},{level + r}\n" for r in (0, 1) for t in range(1, trials + 1))
+        (parts / f"{job}.csv").write_text("controller,experiment,trial,speed\n" + rows)
+        write_row_checkpoint(parts / f"{job}.ckpt", {r: {"trial": trials, "progress": trials}
+                                                     for r in (0, 1)})
+    data, _, done = read_parts(tmp_path)
+    assert done == {"rl_0": 3, "rl_1": 3}
+    assert [list(data["rl"][r]) for r in (0, 1)] == [[1.0] * 3, [2.0] * 3]
+
+
 def test_sweep_table_uses_the_first_trials_of_the_runs_that_have_them(tmp_path):
     a = _folder(tmp_path / "a", (1.0, 3.0), config={"eps_C": 0.1})
     b = _folder(tmp_path / "b", (5.0,), trials=2, config={"eps_C": 0.01})

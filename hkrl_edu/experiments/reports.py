@@ -44,7 +44,9 @@ def read_parts(out) -> tuple[dict, dict, dict]:
     -------
     data : dict controller -> {run: ndarray (trials done,)}
         Each run's mean speed per trial, up to its job's last checkpoint (rows the CSV part has
-        past it are not counted: a ``--resume`` redoes them).
+        past it are not counted: a ``--resume`` redoes them). A run saved by several files (it
+        was resumed with another batch_size) is read from the most advanced one, as ``--resume``
+        takes it.
     counts : dict controller -> {run: ndarray (12, cells) or None}
         The occupancy counts of the visited (theta, omega) cells per axis.
     done : dict "controller_run" -> int
@@ -54,9 +56,12 @@ def read_parts(out) -> tuple[dict, dict, dict]:
     for ck_path in sorted((Path(out) / "parts").glob("*.ckpt")):
         controller = ck_path.stem.split("_", 1)[0]
         for run, row in checkpoint_rows(ck_path).items():
+            key = f"{controller}_{run}"
+            if key in done and done[key] >= len(row["values"]):
+                continue  # a run saved by several batchings: the most advanced file continues it
             data.setdefault(controller, {})[int(run)] = np.array(row["values"])
             counts.setdefault(controller, {})[int(run)] = row.get("counts")
-            done[f"{controller}_{run}"] = len(row["values"])
+            done[key] = len(row["values"])
     return data, counts, done
 
 
