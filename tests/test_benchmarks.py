@@ -144,3 +144,37 @@ def test_run_trial_records_and_checks_its_arguments():
             run_trial([env], learner, [1], record=("speed",))
     finally:
         env.close()
+
+
+def test_fig4_result_follows_the_plan_with_the_exact_mann_whitney_p(tmp_path):
+    from scipy.special import comb
+
+    from hkrl_edu.experiments.fig4 import summarise_hexapod
+    from hkrl_edu.experiments.reports import fig4_result_lines
+
+    rng = np.random.default_rng(3)
+    T = 4000
+    rl = 0.03 + 0.001 * rng.random((10, T))
+    hk = 0.05 + 0.001 * rng.random((10, T))
+    hk[9, 1800:2000] = 0.01  # one hk run below every rl run in the secondary window only
+    lines = fig4_result_lines(summarise_hexapod({"rl": rl, "hk": hk}))
+    text = "\n".join(lines)
+    # primary: every hk run above every rl run, U = 100, exact p = 1 / C(20, 10)
+    p = 1 / comb(20, 10)
+    assert f"**Primary, trials 3801-4000:** U = 100, one-sided p = {p:.3g} (exact, n = 10 + 10)" \
+        ": significant" in text
+    assert "hk runs above the best rl run: 10 of 10." in text
+    # secondary: U = 90; P(U >= 90) counts the orderings with at most 10 (hk, rl) inversions, the
+    # partitions of k = 0..10 into at most 10 parts of at most 10: 1+1+2+3+5+7+11+15+22+30+42 = 139
+    assert f"**Secondary, trials 1801-2000:** U = 90, one-sided p = {139 / comb(20, 10):.3g}" in text
+    assert "hk runs above the best rl run: 9 of 10." in text
+    ratio = hk[:, 3800:].mean() / rl[:, 3800:].mean()
+    assert f"Ratio of means hk / rl = {ratio:.2f}" in text
+    assert lines[-1].startswith("**Reading (fixed by the plan):** the paper's claim is *reproduced*")
+    # the plan's reading follows the primary test only
+    hk[:, 3800:] = 0.02 + 0.001 * rng.random((10, T - 3800))
+    lines = fig4_result_lines(summarise_hexapod({"rl": rl, "hk": hk}))
+    assert "U = 0, one-sided p = 1 (exact" in "\n".join(lines)
+    assert "*not reproduced*: the primary test is not significant" in lines[-1]
+    with pytest.raises(ValueError, match="3801-4000"):
+        fig4_result_lines(summarise_hexapod({"rl": rl[:, :300], "hk": hk[:, :300]}))

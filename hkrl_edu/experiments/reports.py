@@ -8,6 +8,8 @@ The library behind ``benchmarks/report_partial.py``, ``benchmarks/report_sweep.p
   :func:`~hkrl_edu.experiments.checkpoint_rows`;
 * :func:`interval_cell`, :func:`window_table`, :func:`partial_report` -- mean speed over trial
   windows, Student-t 95 % intervals over the runs followed by each run's mean;
+* :func:`fig4_result_lines` -- the pre-registered Fig. 4 result of a finished run, in the plan's
+  order (``benchmarks/report_fig4.py``);
 * :func:`sweep_table` -- one row per (folder, controller) of a parameter sweep;
 * :func:`gait_metrics`, :func:`controller_stats`, :func:`anatomy`, :func:`tripod_anatomy` -- what
   the probe does to the commands and the gait it makes (the columns :data:`ANATOMY_COLUMNS`).
@@ -27,7 +29,7 @@ from hkrl_edu.experiments.fig4 import HexapodConfig, trial_seed
 from hkrl_edu.experiments.stats import occupancy_entropy, t_interval
 from hkrl_edu.experiments.trial import run_trial
 
-__all__ = ["read_parts", "run_arrays", "interval_cell", "window_table", "occupancy_lines",
+__all__ = ["fig4_result_lines", "read_parts", "run_arrays", "interval_cell", "window_table", "occupancy_lines",
            "partial_report", "folder_config", "sweep_label", "sweep_table", "ANATOMY_COLUMNS",
            "EVAL_RUN", "load_learner", "gait_metrics", "controller_stats", "anatomy",
            "tripod_anatomy"]
@@ -342,3 +344,43 @@ def tripod_anatomy(cfg: HexapodConfig, trials: int, frequency: float = 1.0) -> d
     finally:
         env.close()
     return _mean_rows(rows)
+
+
+# ------------------------------------------------------------------------------------------------
+# The pre-registered Fig. 4 result (docs/results.md, "Fig. 4 decided: analysis plan")
+
+#: The plan's windows: the primary test's, then the secondary's.
+PLAN_WINDOWS = (("primary", "3801-4000"), ("secondary", "1801-2000"))
+
+
+def fig4_result_lines(summary: dict, plan_windows=PLAN_WINDOWS) -> list[str]:
+    """The analysis plan's result, in its own order, from a run's summary (``hexapod.json``).
+
+    For each window of the plan: the one-sided Mann-Whitney U of hk > rl with its p-value, n and
+    method, whether it is significant at the plan's alpha, the ratio of means (hk / rl) with its
+    bootstrap interval, how many hk runs exceed the best rl run, and both controllers' mean,
+    Student-t interval and run means. Ends with the plan's reading of the primary test. Raises
+    ``ValueError`` naming the window if the summary lacks it (a run that has not finished).
+    """
+    tests = summary.get("hk", {}).get("test", {})
+    lines = []
+    for role, w in plan_windows:
+        if w not in tests:
+            raise ValueError(f"summary has no test over trials {w} (it has {sorted(tests)}): "
+                             "the run has not reached the plan's windows")
+        t, mw, r = tests[w], tests[w]["mann_whitney"], tests[w]["ratio_of_means"]
+        verdict = "significant" if t["significant"] else "not significant"
+        lines += [f"**{role.capitalize()}, trials {w}:** U = {mw['U']:g}, one-sided p = "
+                  f"{mw['p']:.3g} ({mw['method']}, n = {mw['n_hk']} + {mw['n_rl']}): {verdict} "
+                  f"at alpha = {t['alpha']:g}. Ratio of means hk / rl = {r['ratio']:.2f} "
+                  f"(bootstrap 95 % interval {r['ci95'][0]:.2f}-{r['ci95'][1]:.2f}). hk runs "
+                  f"above the best rl run: {t['hk_above_best_rl']} of {t['n_hk']}.", ""]
+        for c in ("rl", "hk"):
+            lines += [f"- {c}: {interval_cell(summary[c]['windows'][w]['per_run'])} m/s"]
+        lines += [""]
+    primary = tests[plan_windows[0][1]]
+    lines.append("**Reading (fixed by the plan):** the paper's claim is "
+                 + ("*reproduced*" if primary["significant"] else "*not reproduced*")
+                 + f": the primary test is {'' if primary['significant'] else 'not '}"
+                 f"significant.")
+    return lines
