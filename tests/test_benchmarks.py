@@ -178,3 +178,30 @@ def test_fig4_result_follows_the_plan_with_the_exact_mann_whitney_p(tmp_path):
     assert "*not reproduced*: the primary test is not significant" in lines[-1]
     with pytest.raises(ValueError, match="3801-4000"):
         fig4_result_lines(summarise_hexapod({"rl": rl[:, :300], "hk": hk[:, :300]}))
+
+
+def test_showcase_runs_ranks_by_mean_and_takes_the_lower_middle_run():
+    from hkrl_edu.experiments.reports import showcase_runs
+
+    assert showcase_runs([0.03, 0.09, 0.01, 0.05]) == {"best": 1, "median": 0, "worst": 2}
+    assert showcase_runs([0.2, 0.1, 0.3]) == {"best": 2, "median": 0, "worst": 1}
+    assert showcase_runs([0.4]) == {"best": 0, "median": 0, "worst": 0}
+    with pytest.raises(ValueError, match="empty"):
+        showcase_runs([])
+
+
+def test_run_checkpoint_is_the_most_advanced_file_holding_the_run(tmp_path):
+    from hkrl_edu.experiments.checkpoints import write_row_checkpoint
+    from hkrl_edu.experiments.reports import run_checkpoint
+
+    parts = tmp_path / "parts"
+    parts.mkdir()
+    for job, runs, trials in (("hk_0-4", (0, 1), 3), ("hk_0-9", (0, 1, 5), 2), ("hk_5-9", (5,), 1)):
+        rows = "".join(f"hk,{r},{t},0.01\n" for r in runs for t in range(1, trials + 1))
+        (parts / f"{job}.csv").write_text("controller,run,trial,mean_speed\n" + rows)
+        write_row_checkpoint(parts / f"{job}.ckpt", {r: {"trial": trials, "progress": trials}
+                                                     for r in runs})
+    assert run_checkpoint(tmp_path, "hk", 1).name == "hk_0-4.ckpt"
+    assert run_checkpoint(tmp_path, "hk", 5).name == "hk_0-9.ckpt"
+    with pytest.raises(ValueError, match="rl run 0"):
+        run_checkpoint(tmp_path, "rl", 0)

@@ -9,7 +9,8 @@ The library behind ``benchmarks/report_partial.py``, ``benchmarks/report_sweep.p
 * :func:`interval_cell`, :func:`window_table`, :func:`partial_report` -- mean speed over trial
   windows, Student-t 95 % intervals over the runs followed by each run's mean;
 * :func:`fig4_result_lines` -- the pre-registered Fig. 4 result of a finished run, in the plan's
-  order (``benchmarks/report_fig4.py``);
+  order (``benchmarks/report_fig4.py``), and :func:`showcase_runs`, :func:`run_checkpoint` -- which
+  runs its GIFs show and where their learned state is (``benchmarks/render_fig4_gifs.py``);
 * :func:`sweep_table` -- one row per (folder, controller) of a parameter sweep;
 * :func:`gait_metrics`, :func:`controller_stats`, :func:`anatomy`, :func:`tripod_anatomy` -- what
   the probe does to the commands and the gait it makes (the columns :data:`ANATOMY_COLUMNS`).
@@ -29,7 +30,7 @@ from hkrl_edu.experiments.fig4 import HexapodConfig, trial_seed
 from hkrl_edu.experiments.stats import occupancy_entropy, t_interval
 from hkrl_edu.experiments.trial import run_trial
 
-__all__ = ["fig4_result_lines", "read_parts", "run_arrays", "interval_cell", "window_table", "occupancy_lines",
+__all__ = ["fig4_result_lines", "showcase_runs", "run_checkpoint", "read_parts", "run_arrays", "interval_cell", "window_table", "occupancy_lines",
            "partial_report", "folder_config", "sweep_label", "sweep_table", "ANATOMY_COLUMNS",
            "EVAL_RUN", "load_learner", "gait_metrics", "controller_stats", "anatomy",
            "tripod_anatomy"]
@@ -384,3 +385,30 @@ def fig4_result_lines(summary: dict, plan_windows=PLAN_WINDOWS) -> list[str]:
                  + f": the primary test is {'' if primary['significant'] else 'not '}"
                  f"significant.")
     return lines
+
+
+def showcase_runs(per_run) -> dict:
+    """The runs a figure of learned motions shows: ``{"best", "median", "worst"}`` -> run index.
+
+    ``per_run`` holds each run's mean speed (over the last window). With an even number of runs
+    the median is the lower of the two middle runs (rank ``(n - 1) // 2`` from the slowest), so it
+    is always a run that exists.
+    """
+    order = np.argsort(np.asarray(per_run, dtype=float), kind="stable")
+    if len(order) == 0:
+        raise ValueError("per_run is empty: no run to show")
+    return {"best": int(order[-1]), "median": int(order[(len(order) - 1) // 2]),
+            "worst": int(order[0])}
+
+
+def run_checkpoint(out, controller: str, run: int) -> Path:
+    """The checkpoint in ``out/parts`` that holds ``run`` of ``controller`` most advanced (as
+    ``--resume`` takes it, when the run was saved by several batchings)."""
+    best, best_trials = None, -1
+    for ck_path in sorted((Path(out) / "parts").glob(f"{controller}_*.ckpt")):
+        row = checkpoint_rows(ck_path).get(run)
+        if row is not None and len(row["values"]) > best_trials:
+            best, best_trials = ck_path, len(row["values"])
+    if best is None:
+        raise ValueError(f"no checkpoint in {Path(out) / 'parts'} holds {controller} run {run}")
+    return best
