@@ -53,3 +53,21 @@ def test_fig4_summary_recomputes_from_csv_and_matches_docs():
             assert f"{cell['mean']:.4f} +- {cell['ci95']:.4f}" in doc, (c, w)
             runs = " / ".join(f"{v:.4f}" for v in cell["per_run"])
             assert runs in doc, (c, w)
+
+
+DECIDED = ROOT / "results" / "fig4"
+
+
+@pytest.mark.skipif(not (DECIDED / "hexapod.csv").exists(), reason="the decisive run has not finished")
+def test_fig4_decided_recomputes_from_csv_and_results_md_reports_the_plan():
+    from hkrl_edu.experiments import summarise_hexapod
+    from hkrl_edu.experiments.reports import fig4_result_lines
+
+    data, meta, doc = _committed(DECIDED, "hexapod", (10, 4000))
+    summary = json.loads(json.dumps(summarise_hexapod(data)))
+    assert summary == meta["summary"]  # windows, and the pre-registered test with U, p and n
+    for w in ("3801-4000", "1801-2000"):
+        assert summary["hk"]["test"][w]["mann_whitney"]["n_hk"] == 10
+    block = doc[doc.index("<!-- fig4-result: begin"):doc.index("<!-- fig4-result: end -->")]
+    for line in fig4_result_lines(summary):
+        assert line in block, line
