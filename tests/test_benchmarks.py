@@ -205,3 +205,25 @@ def test_run_checkpoint_is_the_most_advanced_file_holding_the_run(tmp_path):
     assert run_checkpoint(tmp_path, "hk", 5).name == "hk_0-9.ckpt"
     with pytest.raises(ValueError, match="rl run 0"):
         run_checkpoint(tmp_path, "rl", 0)
+
+
+def test_decided_report_is_the_plan_once_finished_and_the_windows_before(tmp_path):
+    from hkrl_edu.experiments.fig4 import summarise_hexapod
+    from hkrl_edu.experiments.reports import (
+        decided_report,
+        fig4_result_lines,
+        run_arrays,
+        window_table,
+    )
+
+    assert "not here" in decided_report(tmp_path / "missing")[0]
+    out = _folder(tmp_path / "run", (1.0, 2.0, 3.0))  # 3 runs x 4 trials, still running
+    lines = decided_report(out)
+    assert "still running" in lines[0] and "at least 4 of its 4000 trials" in lines[0]
+    assert lines[2:] == window_table(run_arrays(read_parts(out)[0]), 200)
+    rng = np.random.default_rng(0)
+    summary = summarise_hexapod({"rl": rng.random((10, 4000)), "hk": rng.random((10, 4000))})
+    (out / "hexapod.json").write_text(json.dumps({"summary": summary}))
+    (out / "hexapod.csv").write_text("")
+    assert decided_report(out) == fig4_result_lines(summary)
+

@@ -9,7 +9,8 @@ The library behind ``benchmarks/report_partial.py``, ``benchmarks/report_sweep.p
 * :func:`interval_cell`, :func:`window_table`, :func:`partial_report` -- mean speed over trial
   windows, Student-t 95 % intervals over the runs followed by each run's mean;
 * :func:`fig4_result_lines` -- the pre-registered Fig. 4 result of a finished run, in the plan's
-  order (``benchmarks/report_fig4.py``), and :func:`showcase_runs`, :func:`run_checkpoint` -- which
+  order (``benchmarks/report_fig4.py``), :func:`decided_report` -- what the committed decisive run
+  says now, finished or not (notebook 04, the quickstart), and :func:`showcase_runs`, :func:`run_checkpoint` -- which
   runs its GIFs show and where their learned state is (``benchmarks/render_fig4_gifs.py``);
 * :func:`sweep_table` -- one row per (folder, controller) of a parameter sweep;
 * :func:`gait_metrics`, :func:`controller_stats`, :func:`anatomy`, :func:`tripod_anatomy` -- what
@@ -30,7 +31,7 @@ from hkrl_edu.experiments.fig4 import HexapodConfig, trial_seed
 from hkrl_edu.experiments.stats import occupancy_entropy, t_interval
 from hkrl_edu.experiments.trial import run_trial
 
-__all__ = ["fig4_result_lines", "showcase_runs", "run_checkpoint", "read_parts", "run_arrays", "interval_cell", "window_table", "occupancy_lines",
+__all__ = ["decided_report", "fig4_result_lines", "showcase_runs", "run_checkpoint", "read_parts", "run_arrays", "interval_cell", "window_table", "occupancy_lines",
            "partial_report", "folder_config", "sweep_label", "sweep_table", "ANATOMY_COLUMNS",
            "EVAL_RUN", "load_learner", "gait_metrics", "controller_stats", "anatomy",
            "tripod_anatomy"]
@@ -412,3 +413,25 @@ def run_checkpoint(out, controller: str, run: int) -> Path:
     if best is None:
         raise ValueError(f"no checkpoint in {Path(out) / 'parts'} holds {controller} run {run}")
     return best
+
+
+def decided_report(out) -> list[str]:
+    """What the committed decisive Fig. 4 run (``results/fig4``) says now, as markdown lines.
+
+    Finished (its ``hexapod.csv`` exists): :func:`fig4_result_lines`, the pre-registered result.
+    Still running: a line saying so, the trials done and the 200-trial :func:`window_table` up to
+    the last committed checkpoint, which the plan does not judge. No folder: a line saying where
+    the results live.
+    """
+    out = Path(out)
+    if (out / "hexapod.csv").exists():
+        return fig4_result_lines(json.loads((out / "hexapod.json").read_text())["summary"])
+    if not (out / "parts").is_dir():
+        return [f"`{out}` is not here (hkrl_edu installed without its repository): the results "
+                "are in the repository's docs/results.md, \"Fig. 4 decided\"."]
+    data, _, done = read_parts(out)
+    least = min(done.values(), default=0)
+    return ([f"**The decisive run is still running** (continued with `--resume` across sessions): "
+             f"every run has at least {least} of its 4000 trials at the last committed checkpoint. "
+             "The plan judges trials 1801-2000 and 3801-4000 only once all runs have them; the "
+             "windows so far:", ""] + window_table(run_arrays(data), 200))
