@@ -413,8 +413,42 @@ def cli_quickstart(args) -> int:
                            force=force, progress=not args.no_progress)
     _print_summary("hexapod", hsummary, "speed (m/s)")
     print(QUICKSTART_HEXAPOD_NOTE)
+    for line in _full_scale_figures(out):
+        print(line)
     print(f"quickstart done in {time.time() - t0:.0f} s; figures in {out}")
     return 0
+
+
+#: The committed full-scale Fig. 4 figures the quickstart copies beside its own: (source in the
+#: repository, name in the quickstart's folder, what it is).
+FULL_SCALE_FIGURES = (
+    ("results/fig4/hexapod.png", "fig4_decided_10runs_100hz.png",
+     "the decisive run, 10 runs x 4000 trials per controller at 100 Hz physics"),
+    ("docs/figures/fig4_3runs_200hz.png", "fig4_3runs_200hz.png",
+     "the first full-scale set, 3 runs x 4000 trials at 200 Hz physics (a documented variant)"),
+)
+
+
+def _full_scale_figures(out: Path, root: Path | None = None) -> list[str]:
+    """Copy the committed full-scale Fig. 4 figures of the repository at ``root`` (by default the
+    one hkrl_edu runs from) into ``out``; return what was copied, and what is missing and why."""
+    import shutil
+
+    import hkrl_edu
+
+    root = Path(hkrl_edu.__file__).resolve().parents[1] if root is None else Path(root)
+    lines = ["  The committed full-scale Fig. 4 (read, not recomputed):"]
+    for source, name, what in FULL_SCALE_FIGURES:
+        if (root / source).exists():
+            shutil.copyfile(root / source, out / name)
+            lines.append(f"    {out / name}: {what} (from {source})")
+        elif source.startswith("results/fig4/") and (root / "results" / "fig4").is_dir():
+            lines.append(f"    {what}: still running; its state so far is in notebook 04 and "
+                         "python benchmarks/report_partial.py results/fig4")
+        else:
+            lines.append(f"    {what}: {source} of the repository (not here: hkrl_edu was "
+                         "installed without it)")
+    return lines
 
 
 #: What the quickstart's hexapod part can and cannot show (docs/results.md, Fig. 4).
@@ -422,7 +456,7 @@ QUICKSTART_HEXAPOD_NOTE = """\
   Note: these are a hexapod's first trials only. In them the noise-probed learner is ahead (as
   in every full-scale run's first 200 trials); whether the homeokinetic probe overtakes it takes
   thousands of trials and is what the full-scale run decides. The full-scale figures:
-  docs/figures/fig4.png (3 runs x 4000 trials at 200 Hz physics: hk ahead in 2 of 3 runs, not
+  docs/figures/fig4_3runs_200hz.png (3 runs x 4000 trials at 200 Hz physics: hk ahead in 2 of 3 runs, not
   significant) and results/fig4/ (10 runs x 4000 trials at 100 Hz, judged by the pre-registered
   test in docs/results.md)."""
 

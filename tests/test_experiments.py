@@ -598,3 +598,24 @@ def test_kill_with_worker_processes_starts_no_queued_job(tmp_path):
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 130, err
     assert sorted(p.name for p in (out / "parts").glob("*.csv")) == ["rl_0-0.csv", "rl_1-1.csv"]
+
+
+def test_quickstart_copies_the_committed_full_scale_figures_or_says_why_not(tmp_path):
+    from hkrl_edu.cli import FULL_SCALE_FIGURES, _full_scale_figures
+
+    root, out = tmp_path / "repo", tmp_path / "quick"
+    out.mkdir()
+    (root / "docs" / "figures").mkdir(parents=True)
+    (root / "docs" / "figures" / "fig4_3runs_200hz.png").write_bytes(b"png 3 runs")
+    (root / "results" / "fig4" / "parts").mkdir(parents=True)  # the decisive run still running
+    lines = _full_scale_figures(out, root)
+    assert (out / "fig4_3runs_200hz.png").read_bytes() == b"png 3 runs"
+    assert not (out / FULL_SCALE_FIGURES[0][1]).exists()
+    assert "still running" in lines[1] and str(out / "fig4_3runs_200hz.png") in lines[2]
+    (root / "results" / "fig4" / "hexapod.png").write_bytes(b"png decided")  # finished
+    lines = _full_scale_figures(out, root)
+    assert (out / FULL_SCALE_FIGURES[0][1]).read_bytes() == b"png decided"
+    assert "(from results/fig4/hexapod.png)" in lines[1]
+    # installed without the repository: says where the figures are
+    lines = _full_scale_figures(out, tmp_path / "site-packages")
+    assert all("installed without it" in line for line in lines[1:])
