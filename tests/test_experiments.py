@@ -619,3 +619,19 @@ def test_quickstart_copies_the_committed_full_scale_figures_or_says_why_not(tmp_
     # installed without the repository: says where the figures are
     lines = _full_scale_figures(out, tmp_path / "site-packages")
     assert all("installed without it" in line for line in lines[1:])
+
+
+def test_hexapod_config_knee_c_is_the_envs_default_and_reaches_the_env():
+    import inspect
+
+    from hkrl_edu.hexapod import HexapodEnv
+
+    default = inspect.signature(HexapodEnv).parameters["knee_c"].default
+    assert HexapodConfig().knee_c == default  # so runs made before the field resume unchanged
+    env = HexapodConfig(knee_c=0.01).env()
+    try:
+        assert env.knee_c == 0.01
+    finally:
+        env.close()
+    with pytest.raises(ValueError, match="knee_c"):
+        HexapodConfig(knee_c=0.05).env()  # beyond the measured stability limit at 100 Hz

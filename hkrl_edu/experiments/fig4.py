@@ -59,6 +59,7 @@ class HexapodConfig(Scaled):
     trial_duration: float = 20.0   #: trial length (s), paper
     physics_hz: int = 100          #: physics rate (Hz): LpzRobots' 10 ms step, 2 substeps per control step
     control_hz: int = 50           #: control and learning rate (Hz), dt = 0.02 s as for the pendulum
+    knee_c: float = 0.02           #: knee damping (N m s/rad), the env's default; a variant's knob
     # -- actor-critic --
     tau: float = 1.0               #: discount time constant (s)
     sigma0: float = 0.5            #: maximal probe strength (as the pendulum)
@@ -122,7 +123,8 @@ class HexapodConfig(Scaled):
         from hkrl_edu.hexapod import HexapodEnv
 
         return HexapodEnv(physics_hz=self.physics_hz, control_hz=self.control_hz,
-                          trial_duration=self.trial_duration, no_restart=self.no_restart)
+                          trial_duration=self.trial_duration, no_restart=self.no_restart,
+                          knee_c=self.knee_c)
 
     def jobs(self):
         """(controller, first run, batch size) for every job, in the order they are started.
