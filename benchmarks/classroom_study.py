@@ -51,17 +51,17 @@ def main(argv=None):
     cfg = json.loads((args.collection / "hexapod.config.json").read_text())
     data = run_arrays(read_parts(args.collection)[0])
     full = full_ordering(args.full)
-    # a collection still running: judge only the trials every run has finished
-    done = min(int(np.isfinite(a).all(axis=0).sum()) for a in data.values())
     print(f"full run: hk {'above' if full > 0 else 'below'} rl; collection: "
           f"{ {c: a.shape for c, a in data.items()} } runs x trials of {cfg['trial_duration']:g} s")
     print("| runs | trials | seeds | agree | fraction (95 % interval) | CPU per protocol (min) |")
     print("|---|---|---|---|---|---|")
     for R in args.runs:
         for T in args.trials:
-            if T > done:
+            # a collection still running: only the runs that have finished T trials
+            done = {c: a[np.isfinite(a[:, :T]).all(axis=1)] for c, a in data.items()}
+            if min(len(a) for a in done.values()) < R or T > min(a.shape[1] for a in done.values()):
                 continue
-            a = protocol_agreement(data, R, T, min(args.window, T), full)
+            a = protocol_agreement(done, R, T, min(args.window, T), full)
             cpu = R * T * cfg["trial_duration"] * sum(CPU_PER_SIM_SECOND.values()) / 60
             print(f"| {R} | {T} | {a['seeds']} | {a['agree']} | {a['fraction']:.2f} "
                   f"({a['ci95'][0]:.2f}-{a['ci95'][1]:.2f}) | {cpu:.1f} |")
