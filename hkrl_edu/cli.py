@@ -453,12 +453,11 @@ def _full_scale_figures(out: Path, root: Path | None = None) -> list[str]:
 
 #: What the quickstart's hexapod part can and cannot show (docs/results.md, Fig. 4).
 QUICKSTART_HEXAPOD_NOTE = """\
-  Note: these are a hexapod's first trials only. In them the noise-probed learner is ahead (as
-  in every full-scale run's first 200 trials); whether the homeokinetic probe overtakes it takes
-  thousands of trials and is what the full-scale run decides. The full-scale figures:
-  docs/figures/fig4_3runs_200hz.png (3 runs x 4000 trials at 200 Hz physics: hk ahead in 2 of 3 runs, not
-  significant) and results/fig4/ (10 runs x 4000 trials at 100 Hz, judged by the pre-registered
-  test in docs/results.md)."""
+  Note: these are a hexapod's first trials only. In them the noise-probed learner (rl) is ahead:
+  so it was in each of the 20 independent classroom runs of docs/results.md ("A classroom run"),
+  and in the first 200 trials of every run at full scale. Whether the homeokinetic probe (hk)
+  overtakes it takes thousands of trials; that is what the decisive full-scale run (10 runs x 4000
+  trials per controller, judged by the test fixed in docs/results.md before its data) decides."""
 
 
 _EXPERIMENTS = {"pendulum": cli_pendulum, "hexapod": cli_hexapod, "quickstart": cli_quickstart}

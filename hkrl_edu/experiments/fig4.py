@@ -83,9 +83,11 @@ class HexapodConfig(Scaled):
                                    #: fixed point that a noise-free controller never leaves
     hk_timing: str = "lpz"         #: dC time indices: "lpz" (g, g', x at z_t) or "paper" (at z_{t-1})
 
-    #: the presets: the paper's protocol (the defaults) and the classroom's 2 runs x 6 trials of
-    #: 10 s, the first trials only, which do not show the full run's ordering (docs/results.md)
-    SCALES: ClassVar[dict] = {"paper": {}, "classroom": dict(runs=2, trials=6, trial_duration=10.0)}
+    #: the presets: the paper's protocol (the defaults) and the classroom's 2 runs x 50 trials of
+    #: 10 s, the first trials only: rl ahead in every seed of the classroom study, as in every
+    #: full-scale run's first trials (docs/results.md, "A classroom run")
+    SCALES: ClassVar[dict] = {"paper": {},
+                              "classroom": dict(runs=2, trials=50, trial_duration=10.0)}
 
     def __post_init__(self):
         from hkrl_edu._validate import check_int, check_positive
