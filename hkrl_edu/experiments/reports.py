@@ -57,16 +57,25 @@ def read_parts(out) -> tuple[dict, dict, dict]:
         Trials done per run.
     """
     data, counts, done = {}, {}, {}
+    for (controller, run), (_, row) in _latest_rows(out).items():
+        data.setdefault(controller, {})[run] = np.array(row["values"])
+        counts.setdefault(controller, {})[run] = row.get("counts")
+        done[f"{controller}_{run}"] = len(row["values"])
+    return data, counts, done
+
+
+def _latest_rows(out) -> dict:
+    """``(controller, run) -> (checkpoint path, row)`` over ``out/parts/*.ckpt``: a run saved by
+    several files (resumed with another batch_size) from the most advanced one, as ``--resume``
+    takes it."""
+    best = {}
     for ck_path in sorted((Path(out) / "parts").glob("*.ckpt")):
         controller = ck_path.stem.split("_", 1)[0]
         for run, row in checkpoint_rows(ck_path).items():
-            key = f"{controller}_{run}"
-            if key in done and done[key] >= len(row["values"]):
-                continue  # a run saved by several batchings: the most advanced file continues it
-            data.setdefault(controller, {})[int(run)] = np.array(row["values"])
-            counts.setdefault(controller, {})[int(run)] = row.get("counts")
-            done[key] = len(row["values"])
-    return data, counts, done
+            key = (controller, int(run))
+            if key not in best or len(row["values"]) > len(best[key][1]["values"]):
+                best[key] = (ck_path, row)
+    return best
 
 
 def run_arrays(data: dict) -> dict:
@@ -405,14 +414,10 @@ def showcase_runs(per_run) -> dict:
 def run_checkpoint(out, controller: str, run: int) -> Path:
     """The checkpoint in ``out/parts`` that holds ``run`` of ``controller`` most advanced (as
     ``--resume`` takes it, when the run was saved by several batchings)."""
-    best, best_trials = None, -1
-    for ck_path in sorted((Path(out) / "parts").glob(f"{controller}_*.ckpt")):
-        row = checkpoint_rows(ck_path).get(run)
-        if row is not None and len(row["values"]) > best_trials:
-            best, best_trials = ck_path, len(row["values"])
-    if best is None:
+    hit = _latest_rows(out).get((controller, int(run)))
+    if hit is None:
         raise ValueError(f"no checkpoint in {Path(out) / 'parts'} holds {controller} run {run}")
-    return best
+    return hit[0]
 
 
 def decided_report(out) -> list[str]:
