@@ -413,6 +413,7 @@ def cli_quickstart(args) -> int:
                            force=force, progress=not args.no_progress)
     _print_summary("hexapod", hsummary, "speed (m/s)")
     print(QUICKSTART_HEXAPOD_NOTE)
+    print(_decided_agreement_text())
     for line in _full_scale_figures(out):
         print(line)
     print(f"quickstart done in {time.time() - t0:.0f} s; figures in {out}")
@@ -427,6 +428,19 @@ FULL_SCALE_FIGURES = (
     ("docs/figures/fig4_3runs_200hz.png", "fig4_3runs_200hz.png",
      "the first full-scale set, 3 runs x 4000 trials at 200 Hz physics (a documented variant)"),
 )
+
+
+def _decided_agreement_text(root: Path | None = None) -> str:
+    """:func:`~hkrl_edu.experiments.reports.decided_agreement` of the repository's decisive run,
+    wrapped for the terminal."""
+    import textwrap
+
+    import hkrl_edu
+    from hkrl_edu.experiments.reports import decided_agreement
+
+    root = Path(hkrl_edu.__file__).resolve().parents[1] if root is None else Path(root)
+    text = decided_agreement(root / "results" / "fig4").replace("**", "")
+    return textwrap.fill(text, 98, initial_indent="  ", subsequent_indent="  ")
 
 
 def _full_scale_figures(out: Path, root: Path | None = None) -> list[str]:
@@ -457,7 +471,7 @@ QUICKSTART_HEXAPOD_NOTE = """\
   so it was in each of the 20 independent classroom runs of docs/results.md ("A classroom run"),
   and in the first 200 trials of every run at full scale. Whether the homeokinetic probe (hk)
   overtakes it takes thousands of trials; that is what the decisive full-scale run (10 runs x 4000
-  trials per controller, judged by the test fixed in docs/results.md before its data) decides."""
+  trials per controller, judged by the test fixed in docs/results.md before its data) decides:"""
 
 
 _EXPERIMENTS = {"pendulum": cli_pendulum, "hexapod": cli_hexapod, "quickstart": cli_quickstart}

@@ -227,3 +227,45 @@ def test_decided_report_is_the_plan_once_finished_and_the_windows_before(tmp_pat
     (out / "hexapod.csv").write_text("")
     assert decided_report(out) == fig4_result_lines(summary)
 
+
+
+def test_lead_since_finds_the_block_from_which_the_final_leader_stays_ahead():
+    from hkrl_edu.experiments.reports import lead_since
+
+    rl = np.full((2, 10), 1.0)
+    hk = np.array([[0, 2, 0, 0, 2, 2, 2, 2, 0, 2], [0, 2, 0, 0, 2, 2, 2, 2, 2, 2]], float)
+    # blocks of 2 trials: hk - rl = 0, -1, 1, 1, 0.5 -> hk ahead from block 3 (trial 5) on
+    assert lead_since({"rl": rl, "hk": hk}, block=2) == ("hk", 5)
+    assert lead_since({"rl": rl, "hk": hk}, block=1) == ("hk", 10)  # trial 9 ties: not ahead
+    assert lead_since({"rl": hk, "hk": rl}, block=2) == ("rl", 5)
+    assert lead_since({"rl": rl, "hk": rl + 1}, block=3) == ("hk", 1)
+
+
+def test_decided_agreement_follows_the_decisive_runs_last_window(tmp_path):
+    from hkrl_edu.experiments.fig4 import summarise_hexapod
+    from hkrl_edu.experiments.reports import decided_agreement
+
+    assert "not known" in decided_agreement(tmp_path)
+    rng = np.random.default_rng(1)
+    rl = 0.03 + 0.001 * rng.random((10, 4000))
+    hk = 0.02 + 0.001 * rng.random((10, 4000))
+    hk[:, 2600:] += 0.04  # hk ahead from trial 2601 on
+    for data, ahead in (({"rl": rl, "hk": hk}, "hk"), ({"rl": hk, "hk": rl}, "rl")):
+        rows = "".join(f"{c},{r},{t + 1},{v}\n" for c, a in data.items()
+                       for r in range(10) for t, v in enumerate(a[r]))
+        (tmp_path / "hexapod.csv").write_text("controller,run,trial,mean_speed\n" + rows)
+        summary = json.loads(json.dumps(summarise_hexapod(data)))
+        meta = {"summary": summary, "config": {"trial_duration": 20.0}}
+        (tmp_path / "hexapod.json").write_text(json.dumps(meta))
+        text = decided_agreement(tmp_path)
+        m = {c: summary[c]["windows"]["3801-4000"]["mean"] for c in ("rl", "hk")}
+        assert text.startswith(f"The decisive run (10 runs x 4000 trials of 20 s per controller) "
+                               f"ends with {ahead} ahead: over trials 3801-4000 hk walks at "
+                               f"{m['hk']:.3f} and rl at {m['rl']:.3f} m/s")
+        if ahead == "hk":
+            assert f"p = {1 / 184756:.3g}, significant" in text
+            assert "from trial 2601 on" in text and "does not show this" in text
+            assert "only after 2600 trials of 20 s" in text
+        else:
+            assert "p = 1, not significant" in text and "from trial 2601 on" in text
+            assert "show the same ordering" in text

@@ -440,3 +440,54 @@ def decided_report(out) -> list[str]:
              f"every run has at least {least} of its 4000 trials at the last committed checkpoint. "
              "The plan judges trials 1801-2000 and 3801-4000 only once all runs have them; the "
              "windows so far:", ""] + window_table(run_arrays(data), 200))
+
+
+#: The classroom study's finding (docs/results.md, "A classroom run"): in every short protocol
+#: measured (up to 3 runs x 200 trials of 10 s, 40 seeds) the noise-probed learner was ahead.
+CLASSROOM_AHEAD = "rl"
+
+
+def lead_since(data: dict, block: int = 200) -> tuple[str, int]:
+    """Who is ahead at the end, by the mean over runs of the last ``block`` trials, and the first
+    trial of the earliest block from which that controller is ahead in every later block.
+    ``data``: {"rl": (runs, trials), "hk": (runs, trials)} speeds."""
+    m = {c: np.nanmean(np.asarray(data[c], dtype=float), axis=0) for c in ("rl", "hk")}
+    starts = range(0, len(m["rl"]), block)
+    gap = [m["hk"][lo:lo + block].mean() - m["rl"][lo:lo + block].mean() for lo in starts]
+    sign = 1.0 if gap[-1] > 0 else -1.0
+    k = len(gap) - 1
+    while k > 0 and sign * gap[k - 1] > 0:
+        k -= 1
+    return ("hk" if sign > 0 else "rl"), starts[k] + 1
+
+
+def decided_agreement(out) -> str:
+    """Whether the classroom runs order the two learners as the finished decisive run at ``out``
+    does (:data:`CLASSROOM_AHEAD` against its last window), as one markdown paragraph."""
+    from hkrl_edu.experiments import load_csv
+
+    out = Path(out)
+    if not (out / "hexapod.csv").exists():
+        return ("Whether the classroom runs show the full-scale result is not known here: the "
+                "decisive run has not finished (or is not in this installation).")
+    meta = json.loads((out / "hexapod.json").read_text())
+    data, w = load_csv(out / "hexapod.csv"), PLAN_WINDOWS[0][1]
+    test, mean = meta["summary"]["hk"]["test"][w], {
+        c: meta["summary"][c]["windows"][w]["mean"] for c in ("rl", "hk")}
+    ahead, since = lead_since(data)
+    runs, trials = data["hk"].shape
+    text = (f"The decisive run ({runs} runs x {trials} trials of "
+            f"{meta['config']['trial_duration']:g} s per controller) ends with {ahead} ahead: over "
+            f"trials {w} hk walks at {mean['hk']:.3f} and rl at {mean['rl']:.3f} m/s (one-sided "
+            f"Mann-Whitney p = {test['mann_whitney']['p']:.3g}, "
+            f"{'' if test['significant'] else 'not '}significant at alpha = {test['alpha']:g}), "
+            f"and {ahead} is ahead in every 200-trial block from trial {since} on. ")
+    if ahead == CLASSROOM_AHEAD:
+        return text + ("The classroom runs show the same ordering: rl was ahead in every short "
+                       "protocol measured and in every seed (docs/results.md, \"A classroom run\").")
+    late = (f" In the full run hk takes the lead only after {since - 1} trials of "
+            f"{meta['config']['trial_duration']:g} s, far beyond the quickstart's 10 minutes; the "
+            "full-scale figure shows it.") if since > 200 else ""
+    return text + ("**The classroom run does not show this, and no short protocol measured "
+                   "does**: in every one of them (up to 3 runs x 200 trials of 10 s) and in every "
+                   "seed rl was ahead (docs/results.md, \"A classroom run\")." + late)
