@@ -430,16 +430,21 @@ FULL_SCALE_FIGURES = (
 )
 
 
+def _repo_root(root: Path | None = None) -> Path:
+    """``root``, or by default the repository hkrl_edu runs from (its committed results)."""
+    import hkrl_edu
+
+    return Path(hkrl_edu.__file__).resolve().parents[1] if root is None else Path(root)
+
+
 def _decided_agreement_text(root: Path | None = None) -> str:
     """:func:`~hkrl_edu.experiments.reports.decided_agreement` of the repository's decisive run,
     wrapped for the terminal."""
     import textwrap
 
-    import hkrl_edu
     from hkrl_edu.experiments.reports import decided_agreement
 
-    root = Path(hkrl_edu.__file__).resolve().parents[1] if root is None else Path(root)
-    text = decided_agreement(root / "results" / "fig4").replace("**", "")
+    text = decided_agreement(_repo_root(root) / "results" / "fig4").replace("**", "")
     return textwrap.fill(text, 98, initial_indent="  ", subsequent_indent="  ")
 
 
@@ -448,9 +453,7 @@ def _full_scale_figures(out: Path, root: Path | None = None) -> list[str]:
     one hkrl_edu runs from) into ``out``; return what was copied, and what is missing and why."""
     import shutil
 
-    import hkrl_edu
-
-    root = Path(hkrl_edu.__file__).resolve().parents[1] if root is None else Path(root)
+    root = _repo_root(root)
     lines = ["  The committed full-scale Fig. 4 (read, not recomputed):"]
     for source, name, what in FULL_SCALE_FIGURES:
         if (root / source).exists():
