@@ -54,16 +54,41 @@ def test_wheel_holds_every_subpackage_its_data_and_the_urdf(wheel):
     assert "hkrl-edu = hkrl_edu.cli:main" in zipfile.ZipFile(wheel).read(entry_points).decode()
 
 
-def test_installed_wheel_runs_equations_and_a_hexapod_step(wheel, tmp_path):
-    """In a venv (system site-packages for numpy, pybullet, ...; the wheel installed without
-    dependencies), run from outside the checkout: the table has its test and notebook columns,
-    and the hexapod loads the URDF shipped in the wheel."""
-    venv = tmp_path / "venv"
-    subprocess.run([sys.executable, "-m", "venv", "--system-site-packages", str(venv)], check=True,
+def _venv_seeing_this_environment(venv: Path) -> Path:
+    """A fresh venv whose only extra path is this (the test) environment's site-packages.
+
+    ``python -m venv --system-site-packages`` from inside a venv would expose the *base*
+    interpreter's site-packages, which on a fresh machine hold none of the dependencies. Instead
+    the new venv gets a ``.pth`` file naming the running interpreter's own site-packages: the
+    dependencies come from the environment the tests were installed into, whatever the base
+    interpreter holds, and the venv's own site-packages (where the wheel goes) comes first."""
+    import site
+    import sysconfig
+
+    subprocess.run([sys.executable, "-m", "venv", "--without-pip", str(venv)], check=True,
                    timeout=120)
     bindir = venv / ("Scripts" if os.name == "nt" else "bin")
     python = bindir / "python"
-    subprocess.run([str(python), "-m", "pip", "install", "-q", "--no-deps", str(wheel)],
+    purelib = subprocess.run([str(python), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
+                             check=True, capture_output=True, text=True, timeout=60).stdout.strip()
+    ours = [p for p in {*site.getsitepackages(), sysconfig.get_paths()["purelib"],
+                        sysconfig.get_paths()["platlib"]} if Path(p).is_dir()]
+    Path(purelib, "_test_env_dependencies.pth").write_text("\n".join(sorted(ours)) + "\n",
+                                                           encoding="utf-8")
+    return bindir
+
+
+def test_installed_wheel_runs_equations_and_a_hexapod_step(wheel, tmp_path):
+    """In a fresh venv that sees the test environment's dependencies (numpy, pybullet, ...) but
+    not the base interpreter's, with the wheel installed without dependencies, run from outside
+    the checkout: the table has its test and notebook columns, and the hexapod loads the URDF
+    shipped in the wheel."""
+    venv = tmp_path / "venv"
+    bindir = _venv_seeing_this_environment(venv)
+    python = bindir / "python"
+    # the test environment's pip installs into the new venv (it has none of its own)
+    subprocess.run([sys.executable, "-m", "pip", "--python", str(python), "install", "-q",
+                    "--no-deps", str(wheel)],
                    check=True, capture_output=True, timeout=300)
     work = tmp_path / "elsewhere"
     work.mkdir()
