@@ -230,18 +230,19 @@ class ActorCriticParams:
 
 
 class ActorCritic:
-    """A batch of continuous actor-critic learners (Doya 2000) on NGnet features.
+    """The weights of a batch of continuous actor-critic learners (Doya 2000) on NGnet features.
 
     Shapes: ``B`` independent learners (``batch_shape``), feature arrays ``(B, *F)`` with
     ``F = (K,)`` for one NGnet or ``(axes, K)`` for several (the hexapod's 12 axes).  The actor has
     one output per NGnet (``A`` of shape ``(B,)`` or ``(B, axes)``); the critic is one value per
     learner, the sum of its NGnets' outputs (for the hexapod an additive value over axes).
 
-    Per control step the learner is used as::
+    One control step, as :meth:`hkrl_edu.agents.Learner.step` writes it::
 
-        b, V, delta = ac.observe(x, r)      # TD error of the transition just completed; learn
-        sigma = ac.sigma(V)
-        u = ac.act(b, V, probe, sigma)      # Eq. (1); remembers b, V, probe for the next step
+        b = ac.features(x); V = ac.value(b)            # observe x_t (Eq. 2)
+        delta = ac.learn(V, r)                         # TD error (11), critic (12), actor (3)
+        u = command(ac.actor(b), n, ac.per_output(ac.sigma(V)))  # Eq. (1)
+        ac.remember(b, V, n)                           # what the next step learns from
 
     Parameters
     ----------
@@ -249,25 +250,21 @@ class ActorCritic:
         NGnet centres and widths (Eq. 2).
     batch_shape : tuple
         Number of independent learners, e.g. ``(50,)``.
-    dt, tau, eta_A, eta_C, sigma0, V0, V1, u_max, kappa
-        The fields of :class:`ActorCriticParams` (their defaults are there); kept as attributes
-        and together as ``params``.  :meth:`from_params` builds the learners from one.  Traces
-        (``kappa`` not None) use unit gain, ``e <- (1 - dt/kappa) e + (dt/kappa) grad``
-        (PENDULUM.md: Doya's literal gain ``kappa`` cuts the effective rates tenfold).
+    params : ActorCriticParams, optional
+        The rates, time constants and probe schedule (default ``ActorCriticParams()``), validated
+        when it is made.  Traces (``kappa`` not None) use unit gain,
+        ``e <- (1 - dt/kappa) e + (dt/kappa) grad`` (Doya's literal gain ``kappa`` cuts the
+        effective rates tenfold; docs/design.md).
     """
 
-    def __init__(self, grid: Grid, batch_shape=(1,), *, dt=ActorCriticParams.dt,
-                 tau=ActorCriticParams.tau, eta_A=ActorCriticParams.eta_A,
-                 eta_C=ActorCriticParams.eta_C, sigma0=ActorCriticParams.sigma0,
-                 V0=ActorCriticParams.V0, V1=ActorCriticParams.V1, u_max=ActorCriticParams.u_max,
-                 kappa=ActorCriticParams.kappa):
+    def __init__(self, grid: Grid, batch_shape=(1,), params: ActorCriticParams | None = None):
+        if params is None:
+            params = ActorCriticParams()
+        if not isinstance(params, ActorCriticParams):
+            raise ValueError(f"params must be an ActorCriticParams, got {params!r}")
         self.grid = grid
         self.batch_shape = tuple(batch_shape)
-        self.params = ActorCriticParams(dt=dt, tau=tau, eta_A=eta_A, eta_C=eta_C, sigma0=sigma0,
-                                        V0=V0, V1=V1, u_max=u_max, kappa=kappa)
-        p = self.params
-        self.dt, self.tau, self.eta_A, self.eta_C = p.dt, p.tau, p.eta_A, p.eta_C
-        self.sigma0, self.V0, self.V1, self.u_max, self.kappa = p.sigma0, p.V0, p.V1, p.u_max, p.kappa
+        self.params = params
         fshape = self.batch_shape + tuple(grid.axes) + (grid.size,)
         self.w_A = np.zeros(fshape)
         self.w_V = np.zeros(fshape)
@@ -275,15 +272,8 @@ class ActorCritic:
         self.V_prev = np.zeros(self.batch_shape)
         self.p_prev = np.zeros(self.batch_shape + tuple(grid.axes))
         self.valid = np.zeros(self.batch_shape, dtype=bool)
-        self.e_V = np.zeros(fshape) if self.kappa else None
-        self.e_A = np.zeros(fshape) if self.kappa else None
-
-    @classmethod
-    def from_params(cls, grid: Grid, batch_shape, params: ActorCriticParams) -> ActorCritic:
-        """The learners of ``batch_shape`` on ``grid`` with the parameters ``params``."""
-        return cls(grid, batch_shape, dt=params.dt, tau=params.tau, eta_A=params.eta_A,
-                   eta_C=params.eta_C, sigma0=params.sigma0, V0=params.V0, V1=params.V1,
-                   u_max=params.u_max, kappa=params.kappa)
+        self.e_V = np.zeros(fshape) if params.kappa else None
+        self.e_A = np.zeros(fshape) if params.kappa else None
 
     # -- pieces ---------------------------------------------------------------------------------
     def features(self, x) -> np.ndarray:
@@ -300,17 +290,23 @@ class ActorCritic:
         return ngnet(self.w_A, b)
 
     def sigma(self, V) -> np.ndarray:
-        """Probe strength (Eq. sigma) for the current value."""
-        return probe_strength(V, self.sigma0, self.V0, self.V1)
+        """Probe strength (Eq. sigma) for the value ``V``, shape ``(B,)``."""
+        p = self.params
+        return probe_strength(V, p.sigma0, p.V0, p.V1)
 
-    # -- the per-step protocol ------------------------------------------------------------------
-    def observe(self, x, r, learn=True):
-        """Features and value of the new state; TD error and learning for the transition just done.
+    def per_output(self, v) -> np.ndarray:
+        """A per-learner array ``(B,)`` shaped to broadcast against the actor's output."""
+        v = np.asarray(v)
+        return v.reshape(v.shape + (1,) * (len(self.batch_shape) + len(self.grid.axes) - v.ndim))
+
+    # -- learning -------------------------------------------------------------------------------
+    def learn(self, V, r, learn=True) -> np.ndarray:
+        """Learn from the transition just completed, x(t - dt) -> x(t); return the TD error.
 
         Parameters
         ----------
-        x : ndarray, shape (B, *axes, D)
-            The new state x(t).
+        V : ndarray, shape (B,)
+            The value of the new state, V(x(t)) (:meth:`value`).
         r : ndarray, shape (B,)
             The reward r(t) for arriving in x(t).
         learn : bool or ndarray of bool, shape (B,)
@@ -318,57 +314,38 @@ class ActorCritic:
 
         Returns
         -------
-        b, V, delta : ndarrays
-            Basis (B, *F), value (B,), TD error (B,) (zero where nothing was learned).
+        delta : ndarray (B,)
+            The TD error, zero where nothing was learned.
         """
-        b = self.features(x)
-        V = self.value(b)
+        p = self.params
         r = as_finite("r", r)
-        mask = self.valid if learn is True else self.valid & np.asarray(learn, dtype=bool)
-        # Eq. (11) with V(t - dt) as computed at the previous step
-        delta = np.where(mask, td_error_euler(r, V, self.V_prev, self.dt, self.tau), 0.0)
-        if mask.any():
-            self._learn(delta, mask)
-        return b, V, delta
-
-    def _learn(self, delta, mask):
-        # delta broadcast against the probe's shape, (B,) or (B, axes)
-        d = delta.reshape(delta.shape + (1,) * (self.p_prev.ndim - delta.ndim))
-        if self.kappa is None:
+        rows = self.valid if learn is True else self.valid & np.asarray(learn, dtype=bool)
+        # Eq. (11), with V(t - dt) as remembered at the previous step
+        delta = np.where(rows, td_error_euler(r, V, self.V_prev, p.dt, p.tau), 0.0)
+        if rows.any():
+            dV_dw, n, dA_dw = self._gradients(rows)
             # Eq. (12): critic, on the basis of the previous state
-            self.w_V += critic_update(delta, self.b_prev, self.eta_C, self.dt)
+            self.w_V += critic_update(delta, dV_dw, p.eta_C, p.dt)
             # Eq. (3): actor, correlating delta with the probe that shaped the previous command
-            self.w_A += actor_update(d, self.p_prev, self.b_prev, self.eta_A, self.dt)
-            return
-        # eligibility traces with unit gain: e <- (1 - dt/kappa) e + (dt/kappa) grad
-        k = self.dt / self.kappa
-        m = mask.reshape(mask.shape + (1,) * (self.e_V.ndim - mask.ndim))
+            self.w_A += actor_update(self.per_output(delta), n, dA_dw, p.eta_A, p.dt)
+        return delta
+
+    def _gradients(self, rows):
+        """dV/dw, the probe n and dA/dw of the previous step; with ``kappa``, their traces."""
+        if self.params.kappa is None:
+            return self.b_prev, self.p_prev, self.b_prev
+        # eligibility traces with unit gain: e <- (1 - dt/kappa) e + (dt/kappa) grad, in ``rows``
+        k = self.params.dt / self.params.kappa
+        m = rows.reshape(rows.shape + (1,) * (self.e_V.ndim - rows.ndim))
         self.e_V = np.where(m, (1 - k) * self.e_V + k * self.b_prev, self.e_V)
         self.e_A = np.where(m, (1 - k) * self.e_A + k * self.p_prev[..., None] * self.b_prev,
                             self.e_A)
-        self.w_V += critic_update(delta, self.e_V, self.eta_C, self.dt)
-        # Eq. (3) with the trace of n dA/dw in place of n dA/dw (the probe is inside the trace)
-        self.w_A += actor_update(d, 1.0, self.e_A, self.eta_A, self.dt)
+        return self.e_V, 1.0, self.e_A  # the probe is inside the actor's trace
 
-    def act(self, b, V, probe, sigma=None, command_fn=None):
-        """Eq. (1): command u = u_max s(A + sigma probe); remembers (b, V, probe) for learning.
-
-        ``probe`` has the actor's output shape, ``(B,)`` or ``(B, axes)``.  ``command_fn(A, probe,
-        sigma)`` replaces Eq. (1) by another registered form of it (the homeokinetic learner passes
-        Eq. (5), :func:`hkrl_edu.homeokinesis.motor_command`); its result is scaled by ``u_max``.
-        """
-        if sigma is None:
-            sigma = self.sigma(V)
-        probe = np.asarray(probe, dtype=float)
-        sig = np.asarray(sigma)
-        sig = sig.reshape(sig.shape + (1,) * (probe.ndim - sig.ndim))
-        if command_fn is None:
-            u = command(self.actor(b), probe, sig, self.u_max)
-        else:
-            u = self.u_max * command_fn(self.actor(b), probe, sig)
-        self.b_prev, self.V_prev, self.p_prev = b, V, probe
+    def remember(self, b, V, n) -> None:
+        """Keep the basis, value and probe of the command just made: the next step learns from them."""
+        self.b_prev, self.V_prev, self.p_prev = b, V, np.asarray(n, dtype=float)
         self.valid = np.ones(self.batch_shape, dtype=bool)
-        return u
 
     def reset_history(self, rows=None):
         """Forget the previous step (trial start): no TD update spans two trials.
@@ -378,7 +355,7 @@ class ActorCritic:
         """
         rows_mask = row_mask(rows, self.batch_shape)
         self.valid[rows_mask] = False
-        if self.kappa is not None:
+        if self.params.kappa is not None:
             self.e_V[rows_mask] = 0.0
             self.e_A[rows_mask] = 0.0
 

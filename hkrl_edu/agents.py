@@ -26,9 +26,8 @@ import numpy as np
 
 from hkrl_edu._numerics import wrap_angle
 from hkrl_edu._streams import RowStreams
-from hkrl_edu.actor_critic import ActorCritic, ActorCriticParams
+from hkrl_edu.actor_critic import ActorCritic, ActorCriticParams, command
 from hkrl_edu.hk_controller import HomeokineticController, HomeokineticParams
-from hkrl_edu.homeokinesis import motor_command
 from hkrl_edu.ngnet import Grid
 from hkrl_edu.noise import TAU_N, ColouredNoise
 
@@ -128,11 +127,11 @@ class Learner:
         self.controller = controller
         self.sensors = sensors
         self.batch = int(batch)
-        self.ac = ActorCritic.from_params(grid, (self.batch,), ac or ActorCriticParams())
+        self.ac = ActorCritic(grid, (self.batch,), ac)
         m = sensors.n_motors
         self.out_shape = (self.batch,) if m == 1 else (self.batch, m)
         if controller == "rl":
-            self.noise = ColouredNoise(self.out_shape, dt=self.ac.dt, tau_n=tau_n)
+            self.noise = ColouredNoise(self.out_shape, dt=self.ac.params.dt, tau_n=tau_n)
             self.hk = None
             size = m
         else:
@@ -150,16 +149,9 @@ class Learner:
         """The next standard normals of each row's stream, (B, m) for rl or (B, n) for hk."""
         return self.streams.draw(rows) if self.streams.size else None
 
-    def _probe(self, obs, learn_probe):
-        if self.noise is not None:
-            return self.noise.step(N=self._draw().reshape(self.out_shape))
-        u_prev = self.u_prev.reshape(self.batch, -1)
-        K = self.hk.step(self.sensors.hk_input(obs), u_prev=u_prev, learn=learn_probe,
-                         noise=self._draw())
-        return K.reshape(self.out_shape)
-
     def step(self, obs, reward, *, learn=True, learn_probe=True, new_trial=None, obs_new=None):
-        """Learn from the transition that ended in ``obs`` and return the next command.
+        """One control step of the paper's loop: learn from the transition that ended in ``obs``,
+        then return the next command.
 
         Parameters
         ----------
@@ -169,7 +161,7 @@ class Learner:
             r_t for reaching it.
         learn, learn_probe : bool or bool array (B,)
             Whether the actor-critic / the homeokinetic controller learn from this transition (the
-            experiments freeze the probe's learning in the over-rotation penalty second).
+            pendulum freezes the probe's learning in its over-rotation penalty).
         new_trial : bool array (B,), optional
             Rows whose trial ends with ``obs``: after learning from it, their histories are cleared
             and their next command is computed on ``obs_new`` (the new trial's first state). The
@@ -180,40 +172,54 @@ class Learner:
         Returns
         -------
         ndarray, shape (B,) or (B, m)
-            Normalised command u_t in (-1, 1) (Eq. 1 or 5).
+            Normalised command u_t in (-1, 1) (Eq. 1, which is Eq. 5 for the homeokinetic probe).
         """
-        b, V, _ = self.ac.observe(self.sensors.net_input(obs), reward, learn=learn)
-        probe = self._probe(obs, learn_probe)
+        ac = self.ac
+        # observe x_t: its NGnet features b(x_t) (Eq. 2) and value V(x_t)
+        b = ac.features(self.sensors.net_input(obs))
+        V = ac.value(b)
+        # TD error (11) of x_{t-1} -> x_t; critic (12) and actor (3) on the previous step's basis
+        ac.learn(V, reward, learn)
+        # the probe: coloured noise (Eq. noise), or K(x_t) (Eq. 6) after the homeokinetic
+        # controller has learned from the same transition (Eq. dC, dC0, dD)
+        n = self._probe(obs, learn_probe)
         if new_trial is not None and np.asarray(new_trial).any():
             rows = np.asarray(new_trial, dtype=bool)
-            obs_act = obs if obs_new is None else obs_new
-            b, V, probe = self._begin_trial(rows, obs_act, b, V, probe)
-        # Eq. (1) for the noise probe, Eq. (5) for the homeokinetic one
-        u = self.ac.act(b, V, probe, command_fn=None if self.hk is None else motor_command)
+            b, V, n = self._begin_trial(rows, obs if obs_new is None else obs_new, b, V, n)
+        # the command (1), u = s(A(x_t) + sigma n); with n = K(x_t) it is Eq. (5)
+        u = command(ac.actor(b), n, ac.per_output(ac.sigma(V)), ac.params.u_max)
+        ac.remember(b, V, n)
         self.u_prev = u
         return u
 
-    def _begin_trial(self, rows, obs, b, V, probe):
+    def _probe(self, obs, learn_probe):
+        if self.noise is not None:
+            return self.noise.step(N=self._draw().reshape(self.out_shape))
+        u_prev = self.u_prev.reshape(self.batch, -1)
+        K = self.hk.step(self.sensors.hk_input(obs), u_prev=u_prev, learn=learn_probe,
+                         noise=self._draw())
+        return K.reshape(self.out_shape)
+
+    def _begin_trial(self, rows, obs, b, V, n):
         """Features, value and probe of the new trials' first states, in ``rows`` only.
 
         Nothing is learned; the weights used are those after this step's update, which in the
         rows given is the last update of the trial just ended.
         """
-        self.ac.reset_history(rows)
-        # observe with learn=False changes no state: features and value only
-        b_new, V_new, _ = self.ac.observe(self.sensors.net_input(obs), np.zeros(self.batch),
-                                          learn=False)
+        ac = self.ac
+        ac.reset_history(rows)
+        b_new = ac.features(self.sensors.net_input(obs))
         fr = rows.reshape(rows.shape + (1,) * (b.ndim - 1))
         b = np.where(fr, b_new, b)
-        V = np.where(rows, V_new, V)
-        pr = rows.reshape(rows.shape + (1,) * (probe.ndim - 1))
+        V = np.where(rows, ac.value(b_new), V)
+        pr = rows.reshape(rows.shape + (1,) * (n.ndim - 1))
         if self.hk is not None:
             K = self.hk.begin_trial(self.sensors.hk_input(obs), rows, noise=self._draw(rows))
-            probe = np.where(pr, K.reshape(self.out_shape), probe)
+            n = np.where(pr, K.reshape(self.out_shape), n)
         else:
             N = self._draw(rows)[rows].reshape((int(rows.sum()),) + self.out_shape[1:])
-            probe = np.where(pr, self.noise.reset(rows=rows, N=N), probe)
-        return b, V, probe
+            n = np.where(pr, self.noise.reset(rows=rows, N=N), n)
+        return b, V, n
 
     def start_trial(self, rows=None):
         """Clear the one-step histories of ``rows`` (all if None); redraw their noise."""

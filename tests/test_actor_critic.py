@@ -7,6 +7,7 @@ from hypothesis import strategies as st
 
 from hkrl_edu.actor_critic import (
     ActorCritic,
+    ActorCriticParams,
     actor_update,
     command,
     critic_update,
@@ -18,6 +19,22 @@ from hkrl_edu.actor_critic import (
 )
 from hkrl_edu.ngnet import Grid, features, features_dx, ngnet, ngnet_dx, wrap_angle
 from hkrl_edu.noise import ColouredNoise, coloured_noise_step
+
+
+def _observe(ac, x, r, learn=True):
+    """The actor-critic's half of :meth:`Learner.step`: observe x_t, then learn (Eq. 11, 12, 3)."""
+    b = ac.features(x)
+    V = ac.value(b)
+    return b, V, ac.learn(V, r, learn)
+
+
+def _act(ac, b, V, n, sigma=None):
+    """The command's half: Eq. (1) with the probe ``n``, remembered for the next step."""
+    sigma = ac.sigma(V) if sigma is None else sigma
+    u = command(ac.actor(b), n, ac.per_output(sigma), ac.params.u_max)
+    ac.remember(b, V, n)
+    return u
+
 
 
 # --- s(x) -------------------------------------------------------------------------------------
@@ -261,29 +278,29 @@ def test_noise_class_reset_and_checkpoint():
 # --- the ActorCritic composition --------------------------------------------------------------
 def test_actor_critic_learns_value_of_constant_reward():
     """Constant reward r = 1 on a fixed state: V converges to the discrete fixed point r tau."""
-    ac = ActorCritic(Grid.pendulum(), (3,), eta_C=1.0, eta_A=0.0)
+    ac = ActorCritic(Grid.pendulum(), (3,), ActorCriticParams(eta_C=1.0, eta_A=0.0))
     x = np.array([[0.1, 0.0], [2.0, 1.0], [-3.0, -5.0]])
     for _ in range(3000):
-        b, V, _ = ac.observe(x, np.ones(3))
-        ac.act(b, V, np.zeros(3))
+        b, V, _ = _observe(ac, x, np.ones(3))
+        _act(ac, b, V, np.zeros(3))
     np.testing.assert_allclose(V, 1.0, rtol=1e-3)
 
 
 def test_actor_critic_history_is_not_learned_across_reset_and_checkpoint_roundtrip():
-    ac = ActorCritic(Grid.pendulum(), (2,), kappa=0.1)
+    ac = ActorCritic(Grid.pendulum(), (2,), ActorCriticParams(kappa=0.1))
     x = np.array([[0.1, 0.0], [2.0, 1.0]])
-    b, V, d = ac.observe(x, np.ones(2))
+    b, V, d = _observe(ac, x, np.ones(2))
     assert np.all(d == 0)  # no previous step yet
-    ac.act(b, V, np.ones(2))
+    _act(ac, b, V, np.ones(2))
     ac.reset_history(np.array([True, False]))
-    b, V, d = ac.observe(x, np.ones(2))
+    b, V, d = _observe(ac, x, np.ones(2))
     assert d[0] == 0 and d[1] != 0
     st_ = ac.get_state()
-    ac.act(b, V, np.ones(2))
-    u1 = ac.observe(x, np.zeros(2))[2]
+    _act(ac, b, V, np.ones(2))
+    u1 = _observe(ac, x, np.zeros(2))[2]
     ac.set_state(st_)
-    ac.act(b, V, np.ones(2))
-    np.testing.assert_array_equal(ac.observe(x, np.zeros(2))[2], u1)
+    _act(ac, b, V, np.ones(2))
+    np.testing.assert_array_equal(_observe(ac, x, np.zeros(2))[2], u1)
 
 
 def test_actor_critic_rejects_bad_parameters():
@@ -291,12 +308,12 @@ def test_actor_critic_rejects_bad_parameters():
     for kw, name in [({"dt": 0.0}, "dt"), ({"eta_A": -1.0}, "eta_A"), ({"eta_C": -1.0}, "eta_C"),
                      ({"tau": -1.0}, "tau"), ({"kappa": 0.001}, "kappa")]:
         with pytest.raises(ValueError, match=name):
-            ActorCritic(g, (1,), **kw)
+            ActorCritic(g, (1,), ActorCriticParams(**kw))
     with pytest.raises(ValueError, match="V0"):
-        ActorCritic(g, (1,), V0=1.0, V1=1.0)
+        ActorCritic(g, (1,), ActorCriticParams(V0=1.0, V1=1.0))
     ac = ActorCritic(g, (1,))
     with pytest.raises(ValueError, match="r must be finite"):
-        ac.observe(np.zeros((1, 2)), np.array([np.nan]))
+        _observe(ac, np.zeros((1, 2)), np.array([np.nan]))
 
 
 @settings(max_examples=30, deadline=None)
@@ -308,20 +325,16 @@ def test_critic_update_is_linear_in_delta(d1, d2):
                                atol=1e-12)
 
 
-def test_actor_critic_params_are_the_one_source_of_defaults():
-    """ActorCritic's keyword defaults are ActorCriticParams' fields; from_params gives the same."""
-    import dataclasses
-    import inspect
-
-    from hkrl_edu.actor_critic import ActorCriticParams
-
-    sig = inspect.signature(ActorCritic)
-    for f in dataclasses.fields(ActorCriticParams):
-        assert sig.parameters[f.name].default == f.default, f.name
+def test_actor_critic_takes_one_parameter_object_validated_when_made():
+    """ActorCritic(grid, batch_shape, params): the params object is kept as given (validated once,
+    when it was made); the default is ActorCriticParams(); anything else is refused."""
     p = ActorCriticParams(eta_A=2.0, kappa=0.1)
-    a = ActorCritic.from_params(Grid.pendulum(), (2,), p)
-    assert a.params == p and a.eta_A == 2.0 and a.kappa == 0.1 and a.e_V is not None
+    a = ActorCritic(Grid.pendulum(), (2,), p)
+    assert a.params is p and a.e_V is not None
     assert ActorCritic(Grid.pendulum(), (2,)).params == ActorCriticParams()
+    assert ActorCritic(Grid.pendulum(), (2,)).e_V is None
+    with pytest.raises(ValueError, match="params must be an ActorCriticParams"):
+        ActorCritic(Grid.pendulum(), (2,), {"eta_A": 2.0})
     for kw, name in [({"dt": 0.0}, "dt"), ({"eta_C": -1.0}, "eta_C"), ({"V0": 1.0}, "V0"),
                      ({"kappa": 0.001}, "kappa")]:
         with pytest.raises(ValueError, match=name):

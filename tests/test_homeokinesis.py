@@ -886,6 +886,6 @@ def test_eps_C_travels_from_the_config_to_the_controller(task):
     learner = cfg.learner("hk", 2)
     assert learner.hk.eps_C == 0.037 and learner.hk.params.eps_C == 0.037
     assert learner.hk.mode == "exact" and learner.hk.lambda_R == 0.0
-    assert learner.ac.eta_A == 4.5 and learner.ac.params.eta_A == 4.5
+    assert learner.ac.params.eta_A == 4.5
     robust = (PendulumConfig if task == "pendulum" else HexapodConfig)(lambda_R=0.002)
     assert robust.learner("hk", 1).hk.lambda_R == 0.002

@@ -17,7 +17,7 @@ import warnings
 import numpy as np
 import pytest
 
-from hkrl_edu.actor_critic import ActorCritic
+from hkrl_edu.actor_critic import ActorCritic, ActorCriticParams, command
 from hkrl_edu.homeokinesis import (
     DivergenceError,
     DivergenceWarning,
@@ -28,6 +28,22 @@ from hkrl_edu.homeokinesis import (
     motor_command,
 )
 from hkrl_edu.ngnet import Grid, features
+
+
+def _observe(ac, x, r, learn=True):
+    """The actor-critic's half of :meth:`Learner.step`: observe x_t, then learn (Eq. 11, 12, 3)."""
+    b = ac.features(x)
+    V = ac.value(b)
+    return b, V, ac.learn(V, r, learn)
+
+
+def _act(ac, b, V, n, sigma=None):
+    """The command's half: Eq. (1) with the probe ``n``, remembered for the next step."""
+    sigma = ac.sigma(V) if sigma is None else sigma
+    u = command(ac.actor(b), n, ac.per_output(sigma), ac.params.u_max)
+    ac.remember(b, V, n)
+    return u
+
 
 #: Tolerance of "the controller equals the hand-computed update", relative to the update's size.
 TOL = 1e-10
@@ -522,14 +538,14 @@ def test_actor_critic_steps_on_varying_states_equal_the_hand_computed_updates(ka
     rs = np.cos(xs[..., 0])
     probes = rng.uniform(-1, 1, (T, B))
     sigmas = rng.uniform(0.1, 0.5, (T, B))
-    ac = ActorCritic(grid, (B,), dt=dt, tau=tau, eta_C=eta_C, eta_A=eta_A, kappa=kappa)
+    ac = ActorCritic(grid, (B,), ActorCriticParams(dt=dt, tau=tau, eta_C=eta_C, eta_A=eta_A, kappa=kappa))
     ac.set_state({"w_V": w_V.copy(), "w_A": w_A.copy()})
     deltas, us = [], []
     for t in range(T):
-        bt, V, delta = ac.observe(xs[t], rs[t])
+        bt, V, delta = _observe(ac, xs[t], rs[t])
         if t > 0:
             deltas.append(delta)
-        us.append(ac.act(bt, V, probes[t], sigmas[t]))
+        us.append(_act(ac, bt, V, probes[t], sigmas[t]))
     b = np.stack([features(x, grid) for x in xs])  # (T, B, K)
     rates = (dt, tau, eta_C, eta_A, kappa)
     hw_V, hw_A, hdeltas, hus, he_V, he_A = _ac_by_hand(w_V, w_A, b, rs, probes, sigmas, *rates)
@@ -555,13 +571,13 @@ def test_actor_critic_masked_row_learns_nothing_on_varying_states():
     rng = np.random.default_rng(52)
     grid = Grid.pendulum()
     for kappa in (None, 0.1):
-        ac = ActorCritic(grid, (2,), kappa=kappa)
+        ac = ActorCritic(grid, (2,), ActorCriticParams(kappa=kappa))
         w_V, w_A = rng.standard_normal((2, grid.size)), rng.standard_normal((2, grid.size))
         ac.set_state({"w_V": w_V.copy(), "w_A": w_A.copy()})
         x0, x1 = np.array([[0.1, 1.0], [-2.0, 3.0]]), np.array([[0.5, -1.0], [-1.5, 4.0]])
-        b0, V0, _ = ac.observe(x0, np.zeros(2))
-        ac.act(b0, V0, np.array([0.7, -0.4]), 0.3)
-        ac.observe(x1, np.ones(2), learn=np.array([True, False]))
+        b0, V0, _ = _observe(ac, x0, np.zeros(2))
+        _act(ac, b0, V0, np.array([0.7, -0.4]), 0.3)
+        _observe(ac, x1, np.ones(2), learn=np.array([True, False]))
         np.testing.assert_array_equal(ac.w_V[1], w_V[1])
         np.testing.assert_array_equal(ac.w_A[1], w_A[1])
         b = np.stack([features(x0, grid), features(x1, grid)])
@@ -581,10 +597,10 @@ def test_eligibility_trace_has_unit_gain():
     x = np.array([[0.3, -1.0], [2.0, 4.0]])
     b = features(x, grid)
     for kappa in (0.1, 0.5):
-        ac = ActorCritic(grid, (2,), kappa=kappa, eta_C=0.0, eta_A=0.0)
+        ac = ActorCritic(grid, (2,), ActorCriticParams(kappa=kappa, eta_C=0.0, eta_A=0.0))
         for _ in range(60):
-            bb, V, _ = ac.observe(x, np.zeros(2))
-            ac.act(bb, V, np.ones(2), 0.0)
+            bb, V, _ = _observe(ac, x, np.zeros(2))
+            _act(ac, bb, V, np.ones(2), 0.0)
         N = 59  # learning steps (the first observe has no previous step)
         np.testing.assert_allclose(ac.e_V, (1 - (1 - 0.02 / kappa) ** N) * b, rtol=1e-12)
         np.testing.assert_allclose(ac.e_A, (1 - (1 - 0.02 / kappa) ** N) * b, rtol=1e-12)

@@ -124,7 +124,7 @@ def checkpoint_policy(learner, policy: str = "training"):
         if policy == "actor":
             ac = learner.ac
             return command(ac.actor(ac.features(learner.sensors.net_input(x))), 0.0, 0.0,
-                           ac.u_max)[0]
+                           ac.params.u_max)[0]
         return learner.step(x, zero, learn=False, learn_probe=False)[0]
 
     return act
