@@ -47,6 +47,71 @@ from hkrl_edu.hexapod import KNEE_INERTIA_FRACTION, HexapodEnv, p, tripod_gait
 ROOT = Path(__file__).resolve().parent.parent
 
 
+# ------------------------------------------------------------------------------------ env variants
+class ImplicitKneeEnv(HexapodEnv):
+    """The env with a linearly implicit (backward-Euler) knee spring-damper: a study candidate.
+
+    The package's knee torque ``tau = -k (q - q0) - c qdot`` is explicit: it uses the state after
+    the previous physics step, and on a tibia of inertia I one step multiplies the knee velocity by
+    about ``1 - c dt / I``, negative (a sign flip every step: chatter) once ``c dt / I > 1``.  Here
+    the torque is evaluated at the end of the step, with the tibia's own inertia ``I`` about the
+    knee standing in for the robot's: ``tau = -k (q + dt v' - q0) - c v'`` with
+    ``v' = v + dt tau / I`` solved for ``tau``,
+
+        tau = (-k (q - q0) - (c + k dt) qdot) / (1 + (c dt + k dt^2) / I),
+
+    which damps without a sign flip for any step (velocity factor ``1 / (1 + c dt / I)`` on the
+    isolated tibia) and tends to the explicit torque as ``dt -> 0``.  It is not in the package:
+    the study measures whether it converges like a finer step (docs/benchmarks_hexapod.md).
+    """
+
+    def _simulate(self, nsteps: int) -> None:
+        cid, robot, knee_idx = self._cid, self._robot, self._knee_idx
+        k, c, q0, dt, inertia = (self.knee_k, self.knee_c, self.knee_rest, self.physics_dt,
+                                 self.knee_inertia)
+        gain = 1.0 / (1.0 + (c * dt + k * dt * dt) / inertia)
+        state = self._knee_state
+        for _ in range(nsteps):
+            tau = [gain * (k * (q0 - s[0]) - (c + k * dt) * s[1]) for s in state]
+            p.setJointMotorControlArray(robot, knee_idx, p.TORQUE_CONTROL, forces=tau,
+                                        physicsClientId=cid)
+            p.stepSimulation(physicsClientId=cid)
+            state = p.getJointStates(robot, knee_idx, physicsClientId=cid)
+        self._knee_state = state
+
+
+def _recording(base: type) -> type:
+    class Recording(base):
+        """``base``, recording the six knee velocities after every physics step (bitwise the same
+        motion: one ``_simulate(n)`` is ``n`` calls of ``_simulate(1)``)."""
+
+        knee_v: list
+
+        def _simulate(self, nsteps: int) -> None:
+            for _ in range(nsteps):
+                super()._simulate(1)
+                self.knee_v.append([s[1] for s in self._knee_state])
+
+    Recording.__name__ = f"Recording{base.__name__}"
+    return Recording
+
+
+RecordingEnv = _recording(HexapodEnv)
+RecordingImplicitKneeEnv = _recording(ImplicitKneeEnv)
+
+
+def make_env(*, knee_implicit: bool = False, record: bool = False, **kw) -> HexapodEnv:
+    """A study env: the package's HexapodEnv, or the implicit-knee candidate; optionally recording
+    the knee velocities after each physics step (``env.knee_v``)."""
+    cls = {(False, False): HexapodEnv, (True, False): ImplicitKneeEnv,
+           (False, True): RecordingEnv, (True, True): RecordingImplicitKneeEnv}[
+        (bool(knee_implicit), bool(record))]
+    env = cls(**kw)
+    if record:
+        env.knee_v = []
+    return env
+
+
 # ------------------------------------------------------------------------------------ workloads
 def _rate(physics_hz) -> dict:
     """Keyword arguments for HexapodEnv: the given physics rate, or the env's default."""
@@ -169,7 +234,7 @@ def _bench_worker(args):
 # ------------------------------------------------------------------------------------ behaviour
 def mean_speed(actions_fn, seed=0, trial=20.0, **env_kw) -> dict:
     """Trial mean reward, net speed and path speed of one trial."""
-    env = HexapodEnv(trial_duration=trial, **env_kw)
+    env = make_env(trial_duration=trial, **env_kw)
     try:
         _, info = env.reset(seed=seed)
         start = info["base_pos"][:2]
@@ -202,19 +267,21 @@ def servo_step(axis: int) -> dict:
 # The physics step (issue 15): every check that depends on it, side by side for several
 # (physics_hz, numSolverIterations[, knee_c]) settings.  `python benchmarks/bench_hexapod.py
 # --step-study` runs only this and splices its section into docs/benchmarks_hexapod.md.
-STUDY_CONFIGS = "200:50,100:50,100:60,100:40,100:30,100:20,100:10,100:50:0.01"
-STUDY_HEADING = "## Physics step: 100 Hz against 200 Hz, and the solver iterations"
+STUDY_CONFIGS = "400:50,100:50,100:50:i,200:50,200:40,200:35,400:25,800:50"
+STUDY_HEADING = "## Physics step convergence: every candidate against 400 Hz"
 MAIN_HEADING = "## Hexapod environment (`hkrl_edu.hexapod`)"
 
 
 def parse_configs(text: str) -> list[dict]:
     """``"200:50,100:30"`` -> [{physics_hz: 200, num_solver_iterations: 50}, ...]; an optional
-    third field sets knee_c (``"100:50:0.01"``)."""
+    third field sets knee_c (``"100:50:0.01"``), or ``i`` the implicit knee (``"100:50:i"``)."""
     out = []
     for item in text.split(","):
         parts = item.strip().split(":")
         kw = {"physics_hz": int(parts[0]), "num_solver_iterations": int(parts[1])}
-        if len(parts) > 2:
+        if len(parts) > 2 and parts[2] == "i":
+            kw["knee_implicit"] = True
+        elif len(parts) > 2:
             kw["knee_c"] = float(parts[2])
         out.append(kw)
     return out
@@ -224,6 +291,8 @@ def config_name(kw: dict) -> str:
     name = f"{kw['physics_hz']} Hz / {kw['num_solver_iterations']} it"
     if "knee_c" in kw:
         name += f" / c {kw['knee_c']:g}"
+    if kw.get("knee_implicit"):
+        name += " / implicit knee"
     return name
 
 
@@ -238,7 +307,7 @@ def standing_check(seed: int, duration: float = 60.0, **env_kw) -> dict:
     speed after 2 s, final up-vector z) and the 60 s ones: mean height after 2 s, height change
     and x-y displacement from 2 s to the end.
     """
-    env = HexapodEnv(trial_duration=duration, **env_kw)
+    env = make_env(trial_duration=duration, **env_kw)
     try:
         env.reset(seed=seed)
         pos, speed, up = [], [], 1.0
@@ -260,7 +329,7 @@ def standing_check(seed: int, duration: float = 60.0, **env_kw) -> dict:
 
 def servo_check(axis: int, **env_kw) -> dict:
     """Full-range step on one hip axis, thorax fixed in the air (as tests/test_hexapod.py)."""
-    env = HexapodEnv(reset_angle_scale=0.0, reset_velocity=0.0, reset_height=0.5, **env_kw)
+    env = make_env(reset_angle_scale=0.0, reset_velocity=0.0, reset_height=0.5, **env_kw)
     try:
         env.reset(seed=0)
         p.createConstraint(env.robot_id, -1, -1, -1, p.JOINT_FIXED, [0, 0, 0], [0, 0, 0],
@@ -290,7 +359,8 @@ def knee_ring(**env_kw) -> dict:
     """
     hz = env_kw.get("physics_hz", 100)
     it = env_kw.get("num_solver_iterations", 50)
-    env = HexapodEnv(physics_hz=hz, control_hz=hz, num_solver_iterations=it, knee_k=1.0,
+    env = make_env(knee_implicit=env_kw.get("knee_implicit", False), physics_hz=hz,
+                   control_hz=hz, num_solver_iterations=it, knee_k=1.0,
                      knee_c=0.002, reset_angle_scale=0.0, reset_velocity=0.0, reset_height=0.5)
     try:
         env.reset(seed=0)
@@ -311,7 +381,7 @@ def knee_ring(**env_kw) -> dict:
                 "residual": float(np.abs(q[hz:]).max())}
     finally:
         env.close()
-    env = HexapodEnv(reset_angle_scale=0.0, reset_velocity=0.0, reset_height=0.5, **env_kw)
+    env = make_env(reset_angle_scale=0.0, reset_velocity=0.0, reset_height=0.5, **env_kw)
     try:
         env.reset(seed=0)
         p.createConstraint(env.robot_id, -1, -1, -1, p.JOINT_FIXED, [0, 0, 0], [0, 0, 0],
@@ -362,7 +432,7 @@ def knee_stress(workloads=KNEE_STRESS, unchecked=False, **env_kw) -> dict:
     exploded, qd_max, q_max = 0, 0.0, 0.0
     for kind, seed in workloads:
         if unchecked:
-            env = HexapodEnv(**env_kw)
+            env = make_env(**env_kw)
             if kk is not None:
                 env.knee_k = kk
             if kc is not None:
@@ -373,7 +443,7 @@ def knee_stress(workloads=KNEE_STRESS, unchecked=False, **env_kw) -> dict:
                 kw["knee_k"] = kk
             if kc is not None:
                 kw["knee_c"] = kc
-            env = HexapodEnv(**kw)
+            env = make_env(**kw)
         try:
             env.reset(seed=seed)
             bad, qd, q = False, 0.0, 0.0
@@ -407,6 +477,34 @@ def knee_threshold(param: str, values, **env_kw) -> list[tuple[float, dict]]:
     return out
 
 
+def lag1(x: np.ndarray) -> float:
+    """Mean over columns of the lag-1 correlation of ``x`` (steps, columns)."""
+    return float(np.mean([np.corrcoef(x[:-1, j], x[1:, j])[0, 1] for j in range(x.shape[1])]))
+
+
+def knee_chatter(seeds=range(5), **env_kw) -> dict:
+    """Random commands U[-1, 1] (20 s, ``reset(seed=s)``): the knee velocity after every physics
+    step, its lag-1 correlation and sign flips per physics step and on a 10 ms grid (every
+    ``physics_hz / 100``-th step, so that settings compare on one time base), and its RMS."""
+    res = []
+    for seed in seeds:
+        env = make_env(record=True, **env_kw)
+        try:
+            env.reset(seed=seed)
+            for a in _actions("random", env.trial_steps, env.control_dt, seed):
+                env.step(a)
+            v = np.array(env.knee_v)
+            every = max(1, round(env.physics_hz / 100))
+        finally:
+            env.close()
+        g = v[::every]
+        res.append({"lag1": lag1(v), "flips": float((np.sign(v[1:]) != np.sign(v[:-1])).mean()),
+                    "lag1_10ms": lag1(g),
+                    "flips_10ms": float((np.sign(g[1:]) != np.sign(g[:-1])).mean()),
+                    "rms": float(np.sqrt((v ** 2).mean()))})
+    return {k: float(np.mean([r[k] for r in res])) for k in res[0]} | {"n": len(res)}
+
+
 def reset_bitwise(**env_kw) -> bool:
     """reset(seed) + 200 random actions: bitwise equal in a fresh env and in one that ran other
     trials, including a robot flipped onto its back (as test_reset_is_independent_of_history)."""
@@ -417,7 +515,7 @@ def reset_bitwise(**env_kw) -> bool:
         out += [env.step(a)[0] for a in actions]
         return np.array(out)
 
-    fresh, used = HexapodEnv(**env_kw), HexapodEnv(**env_kw)
+    fresh, used = make_env(**env_kw), make_env(**env_kw)
     try:
         ref = run(fresh, 7, acts)
         run(used, 1, np.random.default_rng(2).uniform(-1.0, 1.0, (500, 12)))
@@ -442,7 +540,7 @@ def check_env_ok(**env_kw) -> str:
     except ImportError:
         return "n/a (no gymnasium)"
     for mode in (None, "rgb_array"):
-        env = HexapodEnv(render_mode=mode, render_width=64, render_height=48, **env_kw)
+        env = make_env(render_mode=mode, render_width=64, render_height=48, **env_kw)
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("error")
@@ -478,7 +576,7 @@ def cpu_per_trial(configs: list[dict], repeats: int) -> dict:
     for _ in range(repeats):
         for kind in ("standing", "gait", "random"):
             for i, kw in enumerate(configs):
-                env = HexapodEnv(**kw)
+                env = make_env(**kw)
                 try:
                     actions = _actions(kind, env.trial_steps, env.control_dt, 0)
                     env.reset(seed=0)
@@ -518,8 +616,8 @@ def step_study(configs: list[dict], repeats: int, n_random: int, seeds=(0, 1, 2)
              "servo": [servo_check(a, **kw) for a in (0, 1)],
              "ring": knee_ring(**kw), "stress": knee_stress(**kw),
              "reset": reset_bitwise(**kw), "check_env": check_env_ok(**kw),
-             "speed": speed_checks(n_random, **kw)}
-        probe = HexapodEnv(**kw)
+             "speed": speed_checks(n_random, **kw), "chatter": knee_chatter(**kw)}
+        probe = make_env(**kw)
         r["env"] = {"c": probe.knee_c, "k": probe.knee_k, "I": probe.knee_inertia,
                     "dt": probe.physics_dt, "kp": probe.position_gain}
         probe.close()
@@ -546,8 +644,10 @@ def step_study(configs: list[dict], repeats: int, n_random: int, seeds=(0, 1, 2)
         ok_stress = stress["exploded"] == 0
         ok_speed = (sp["gait"] >= 0.1 and abs(sp["gait"] / spd_ref["gait"] - 1) < 0.10
                     and abs(sp["random"] / spd_ref["random"] - 1) < 0.20 and sp["up_min"] > 0.9)
+        ch, ch_ref = r["chatter"], res[0]["chatter"]
+        ok_chatter = ch["lag1_10ms"] > 0 and abs(ch["rms"] / ch_ref["rms"] - 1) < 0.25
         verdict[name] = [ok_stand_test, ok_height, ok_creep, ok_lift, ok_swing, ok_ring,
-                         ok_stress, r["reset"], r["check_env"] == "pass", ok_speed]
+                         ok_stress, r["reset"], r["check_env"] == "pass", ok_speed, ok_chatter]
         r["summary"] = dict(z_mean=z_mean, creep=creep)
 
     def mark(ok):
@@ -605,6 +705,21 @@ def step_study(configs: list[dict], repeats: int, n_random: int, seeds=(0, 1, 2)
     put(f"random U[-1,1], {n_random} seeds: trial mean speed (m/s)",
         col(lambda r: f"{r['speed']['random']:.4f} +- {r['speed']['random_sd']:.4f}"))
     put("lowest up-vector z (gait and random trials)", col(lambda r: f"{r['speed']['up_min']:.3f}"))
+    g_ref, r_ref = spd_ref["gait"], spd_ref["random"]
+    put("tripod / random speed against the reference",
+        col(lambda r: f"{100 * (r['speed']['gait'] / g_ref - 1):+.1f} % / "
+                      f"{100 * (r['speed']['random'] / r_ref - 1):+.1f} %"))
+    nch = res[0]["chatter"]["n"]
+    put(f"knee velocity, random U[-1,1] seeds 0-{nch - 1}: lag-1 corr. / sign flips per physics "
+        "step",
+        col(lambda r: f"{r['chatter']['lag1']:+.2f} / {r['chatter']['flips']:.2f}"))
+    put("knee velocity on a 10 ms grid: lag-1 corr. / sign flips",
+        [f"{r['chatter']['lag1_10ms']:+.2f} / {r['chatter']['flips_10ms']:.2f}"
+         + mark(r["chatter"]["lag1_10ms"] > 0) for r in res])
+    k_ref = res[0]["chatter"]["rms"]
+    put("knee speed RMS (rad/s), against the reference",
+        [f"{r['chatter']['rms']:.2f} ({100 * (r['chatter']['rms'] / k_ref - 1):+.0f} %)"
+         + mark(abs(r["chatter"]["rms"] / k_ref - 1) < 0.25) for r in res])
     put("**all behaviour checks**",
         [("**pass**" if all(v[n]) else "**FAIL**") for n in names])
     out("")
@@ -623,7 +738,10 @@ def step_study(configs: list[dict], repeats: int, n_random: int, seeds=(0, 1, 2)
         "tripod at 1 and 2 Hz, standing);")
     out("- snapshot reset bitwise; check_env without warnings;")
     out("- speeds: tripod >= 0.1 m/s and within 10 % of the reference, random commands within "
-        "20 % of the reference, up-vector z > 0.9 throughout.\n")
+        "20 % of the reference, up-vector z > 0.9 throughout;")
+    out("- knee chatter: the knee velocity's lag-1 correlation on a 10 ms grid is positive (a "
+        "negative one is a sign flip at the physics rate), and its RMS under random commands is "
+        "within 25 % of the reference.\n")
 
     if scan:
         out("### Where the knee spring-damper really explodes\n")

@@ -7,14 +7,23 @@
   the data it judges): a one-sided Mann-Whitney U test, hk > rl, on the per-run mean speeds of a
   window; the ratio of means with a bootstrap 95 % interval over runs; how many hk runs exceed
   the best rl run.
+* :func:`fig4_claim` -- the second plan (docs/results.md, "Fig. 4, the whole claim", committed
+  before its data): two primary tests, "throughout" (all trials) and "at the end" (the last 200),
+  Holm-corrected, and what is reported beside them.
+* :func:`step_converged` -- whether a physics step's learning statistics agree with a finer
+  step's on paired runs (the step-convergence rule of the same plan).
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 __all__ = ["t_interval", "fmt_interval", "mann_whitney_greater", "bootstrap_ratio_ci",
-           "fig4_test", "occupancy_entropy", "wilson_interval", "protocol_agreement"]
+           "fig4_test", "occupancy_entropy", "wilson_interval", "protocol_agreement",
+           "holm", "welch_greater", "permutation_mean_diff", "lead_from_block", "fig4_claim",
+           "step_converged", "CLAIM_READINGS"]
 
 
 def t_interval(values) -> float | None:
@@ -127,3 +136,151 @@ def protocol_agreement(data: dict, runs: int, trials: int, window: int, full: in
     m_hk = hk[: n * runs, last].mean(axis=1).reshape(n, runs).mean(axis=1)
     agree = int((np.sign(m_hk - m_rl) == full).sum())
     return {"seeds": n, "agree": agree, "fraction": agree / n, "ci95": wilson_interval(agree, n)}
+
+
+# ------------------------------------------------------------------------------------------------
+# The second Fig. 4 plan: the whole claim
+
+
+#: The reading of :func:`fig4_claim`, by which primary tests are significant after Holm's
+#: correction: (A "throughout", B "at the end").  Fixed with the plan, before its data.
+CLAIM_READINGS = {
+    (True, True): "reproduced",
+    (False, True): "reproduced at the end only",
+    (True, False): "ahead throughout but not at the end: not reproduced at the end",
+    (False, False): "not reproduced",
+}
+
+
+def holm(pvalues: dict, alpha: float = 0.05) -> dict:
+    """Holm's step-down correction: ``{name: p}`` -> ``{name: {"p", "p_adj", "reject"}}``.
+
+    The p-values are sorted, p_(1) <= ... <= p_(m); the adjusted p_(i) is
+    ``max_{j <= i} min(1, (m - j + 1) p_(j))``, and a hypothesis is rejected where its adjusted
+    p-value is below ``alpha`` (equivalently: reject while p_(i) < alpha / (m - i + 1), then stop).
+    """
+    if not 0.0 < alpha < 1.0:
+        raise ValueError(f"alpha must lie in (0, 1), got {alpha!r}")
+    names = sorted(pvalues, key=lambda k: (pvalues[k], k))
+    m, running, out = len(names), 0.0, {}
+    for i, name in enumerate(names):
+        p = float(pvalues[name])
+        if not 0.0 <= p <= 1.0:
+            raise ValueError(f"p-value {name!r} must lie in [0, 1], got {p!r}")
+        running = max(running, min(1.0, (m - i) * p))
+        out[name] = {"p": p, "p_adj": running, "reject": bool(running < alpha)}
+    return out
+
+
+def welch_greater(hk, rl) -> dict:
+    """One-sided Welch t-test of mean(hk) > mean(rl) (unequal variances)."""
+    from scipy.stats import ttest_ind
+
+    res = ttest_ind(np.asarray(hk, float), np.asarray(rl, float), equal_var=False,
+                    alternative="greater")
+    return {"t": float(res.statistic), "p": float(res.pvalue), "df": float(res.df)}
+
+
+def permutation_mean_diff(hk, rl) -> dict:
+    """One-sided exact permutation test of mean(hk) - mean(rl) > 0.
+
+    Every split of the pooled runs into groups of the two sizes is enumerated (C(20, 10) =
+    184 756 for 10 + 10); p is the fraction of splits whose difference of means is at least the
+    observed one (the observed split included, so p >= 1 / C(n, k)).
+    """
+    from itertools import combinations
+
+    hk, rl = np.asarray(hk, float), np.asarray(rl, float)
+    pooled, n, k = np.concatenate([hk, rl]), len(hk) + len(rl), len(hk)
+    if math.comb(n, k) > 2_000_000:
+        raise ValueError(f"exact enumeration of C({n}, {k}) splits is too large; at most 2e6")
+    idx = np.array(list(combinations(range(n), k)))
+    sum_hk = pooled[idx].sum(axis=1)
+    diff = sum_hk / k - (pooled.sum() - sum_hk) / (n - k)
+    observed = hk.mean() - rl.mean()
+    # a tolerance of a few ulps counts the observed split (and exact ties) as "at least"
+    tol = 1e-12 * max(1.0, float(np.abs(pooled).max()))
+    return {"diff": float(observed), "p": float((diff >= observed - tol).mean()),
+            "splits": int(len(idx))}
+
+
+def lead_from_block(hk, rl, block: int = 200) -> int | None:
+    """The first trial (1-based) of the block from which hk's mean over runs stays above rl's in
+    every later block, or None if hk is not ahead in the last block.  ``hk``, ``rl``: (runs,
+    trials) per-trial speeds; blocks of ``block`` trials (a shorter last block counts)."""
+    hk, rl = np.asarray(hk, float), np.asarray(rl, float)
+    T = min(hk.shape[1], rl.shape[1])
+    starts = list(range(0, T, block))
+    ahead = [hk[:, s:s + block].mean() > rl[:, s:s + block].mean() for s in starts]
+    first = None
+    for s, a in zip(reversed(starts), reversed(ahead)):
+        if not a:
+            break
+        first = s + 1
+    return first
+
+
+def _per_run(a, lo: int, hi: int) -> np.ndarray:
+    """Per-run mean over trials lo..hi (1-based, inclusive)."""
+    return np.asarray(a, float)[:, lo - 1:hi].mean(axis=1)
+
+
+def fig4_claim(data: dict, alpha: float = 0.05, block: int = 200) -> dict:
+    """The second pre-registered Fig. 4 plan on ``data = {"rl": (N, T), "hk": (N, T)}``.
+
+    Primary A ("throughout"): per-run mean over all T trials; primary B ("at the end"): over the
+    last 200 trials (3801-4000 for T = 4000).  Each is a one-sided exact Mann-Whitney test,
+    hk > rl (:func:`mann_whitney_greater`); both are corrected together by :func:`holm` at
+    ``alpha``, and the reading is :data:`CLAIM_READINGS` of the two decisions.  Reported beside
+    them, not decisive: Welch's test and the exact permutation test on the difference of means,
+    the medians, the ratio of means with its bootstrap interval (B's window), the first block
+    from which hk stays ahead, the number of hk runs above the best rl run (B's window), and the
+    same tests over trials 201-400 (the classroom window).
+    """
+    rl, hk = np.asarray(data["rl"], float), np.asarray(data["hk"], float)
+    if rl.ndim != 2 or hk.ndim != 2 or rl.shape[1] != hk.shape[1] or rl.shape[1] < 400:
+        raise ValueError(f"data must hold (runs, trials) arrays with the same trials >= 400, got "
+                         f"rl {rl.shape}, hk {hk.shape}")
+    T = rl.shape[1]
+    windows = {"A": (1, T), "B": (T - 199, T), "classroom": (201, 400)}
+    out = {"alpha": alpha, "trials": T, "n_hk": len(hk), "n_rl": len(rl), "windows": {}}
+    for name, (lo, hi) in windows.items():
+        h, r = _per_run(hk, lo, hi), _per_run(rl, lo, hi)
+        out["windows"][name] = {
+            "trials": f"{lo}-{hi}", "mann_whitney": mann_whitney_greater(h, r),
+            "welch": welch_greater(h, r), "permutation": permutation_mean_diff(h, r),
+            "mean": {"hk": float(h.mean()), "rl": float(r.mean())},
+            "median": {"hk": float(np.median(h)), "rl": float(np.median(r))},
+            "ratio_of_means": bootstrap_ratio_ci(h, r),
+            "hk_above_best_rl": int((h > r.max()).sum()),
+            "per_run": {"hk": h.tolist(), "rl": r.tolist()}}
+    out["holm"] = holm({k: out["windows"][k]["mann_whitney"]["p"] for k in ("A", "B")}, alpha)
+    decision = (out["holm"]["A"]["reject"], out["holm"]["B"]["reject"])
+    out["reading"] = CLAIM_READINGS[decision]
+    out["lead_from_trial"] = lead_from_block(hk, rl, block)
+    return out
+
+
+def step_converged(coarse, fine, *, p_min: float = 0.2, rel_tol: float = 0.10) -> dict:
+    """Whether a coarser physics step's per-run means agree with a finer step's (paired runs).
+
+    ``coarse``, ``fine``: per-run means (the same seeds, in the same order) over the window the
+    plan fixes (trials 201-300).  Converged if the two-sided Wilcoxon signed-rank test on the
+    pairs gives p > ``p_min`` AND |mean(coarse) - mean(fine)| <= ``rel_tol`` * |mean(fine)|.
+    The Wilcoxon p is exact (no ties or zero differences among 10 continuous pairs); with them,
+    scipy's normal approximation.
+    """
+    from scipy.stats import wilcoxon
+
+    coarse, fine = np.asarray(coarse, float), np.asarray(fine, float)
+    if coarse.shape != fine.shape or coarse.ndim != 1 or len(coarse) < 2:
+        raise ValueError(f"coarse and fine must be paired 1-d samples of the same length >= 2, "
+                         f"got {coarse.shape} and {fine.shape}")
+    d = coarse - fine
+    exact = bool(np.all(d != 0) and len(np.unique(np.abs(d))) == len(d))
+    res = wilcoxon(coarse, fine, alternative="two-sided", method="exact" if exact else "approx")
+    rel = float(abs(coarse.mean() - fine.mean()) / abs(fine.mean()))
+    return {"wilcoxon_p": float(res.pvalue), "method": "exact" if exact else "approx",
+            "mean_coarse": float(coarse.mean()), "mean_fine": float(fine.mean()),
+            "rel_diff": rel, "faster_coarse": int((d > 0).sum()), "n": int(len(d)),
+            "converged": bool(res.pvalue > p_min and rel <= rel_tol)}

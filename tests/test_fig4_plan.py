@@ -1,0 +1,152 @@
+"""The second Fig. 4 plan (docs/results.md, "Fig. 4, the whole claim"): its functions on fixed
+synthetic samples, in both directions, against scipy.stats and hand-computed values."""
+
+import math
+
+import numpy as np
+import pytest
+from scipy import stats as ss
+
+from hkrl_edu.experiments.stats import (
+    CLAIM_READINGS,
+    fig4_claim,
+    holm,
+    lead_from_block,
+    permutation_mean_diff,
+    step_converged,
+    welch_greater,
+)
+
+
+def test_holm_by_hand():
+    # p_(1) = 0.01 -> 2 x 0.01 = 0.02; p_(2) = 0.04 -> max(0.02, 0.04): both rejected
+    r = holm({"A": 0.01, "B": 0.04})
+    assert (r["A"]["p_adj"], r["B"]["p_adj"]) == pytest.approx((0.02, 0.04))
+    assert r["A"]["reject"] and r["B"]["reject"]
+    # both below 0.05 unadjusted, but 2 x 0.03 = 0.06: Holm stops at the first, rejects neither
+    r = holm({"A": 0.03, "B": 0.04})
+    assert (r["A"]["p_adj"], r["B"]["p_adj"]) == pytest.approx((0.06, 0.06))
+    assert not r["A"]["reject"] and not r["B"]["reject"]
+    # the running maximum: B's own (m - 1) p = 0.021 is raised to A's 0.04
+    r = holm({"A": 0.02, "B": 0.021})
+    assert r["B"]["p_adj"] == pytest.approx(0.04) and r["B"]["reject"]
+    # the smaller p-value is tested first, whichever name it has
+    r = holm({"A": 0.2, "B": 0.01})
+    assert r["B"]["p_adj"] == pytest.approx(0.02) and r["B"]["reject"]
+    assert r["A"]["p_adj"] == pytest.approx(0.2) and not r["A"]["reject"]
+    assert holm({"A": 0.9, "B": 0.8})["A"]["p_adj"] == 1.0  # capped at 1
+    with pytest.raises(ValueError, match="alpha"):
+        holm({"A": 0.1}, alpha=1.5)
+    with pytest.raises(ValueError, match="p-value 'A'"):
+        holm({"A": 1.5})
+
+
+HK = np.array([0.052, 0.061, 0.047, 0.071, 0.058, 0.066, 0.049, 0.083, 0.055, 0.060])
+RL = np.array([0.041, 0.046, 0.039, 0.050, 0.044, 0.037, 0.048, 0.043, 0.062, 0.040])
+
+
+def test_welch_by_hand_in_both_directions():
+    v1, v2 = HK.var(ddof=1) / 10, RL.var(ddof=1) / 10
+    t = (HK.mean() - RL.mean()) / math.sqrt(v1 + v2)
+    df = (v1 + v2) ** 2 / (v1 ** 2 / 9 + v2 ** 2 / 9)
+    r = welch_greater(HK, RL)
+    assert r["t"] == pytest.approx(t, rel=1e-12) and r["df"] == pytest.approx(df, rel=1e-12)
+    assert r["p"] == pytest.approx(ss.t.sf(t, df), rel=1e-10)
+    back = welch_greater(RL, HK)
+    assert back["t"] == pytest.approx(-t) and back["p"] == pytest.approx(1 - r["p"], rel=1e-10)
+
+
+def test_permutation_mean_diff_by_hand_and_against_scipy():
+    # hk = (3, 4), rl = (1, 2): of the C(4, 2) = 6 splits only the observed one reaches 2
+    assert permutation_mean_diff([3.0, 4.0], [1.0, 2.0]) == {"diff": 2.0, "p": 1 / 6,
+                                                              "splits": 6}
+    assert permutation_mean_diff([1.0, 2.0], [3.0, 4.0])["p"] == 1.0
+    # 7 + 6 (C(13, 7) = 1716 splits): scipy's exact permutation test on the difference of means
+    hk, rl = HK[:7], RL[:6]
+    for a, b in ((hk, rl), (rl, hk)):
+        ref = ss.permutation_test((a, b), lambda x, y: x.mean() - y.mean(), n_resamples=np.inf,
+                                  permutation_type="independent", alternative="greater")
+        r = permutation_mean_diff(a, b)
+        assert r["splits"] == math.comb(13, len(a))
+        assert r["p"] == pytest.approx(ref.pvalue, rel=1e-9)
+    assert permutation_mean_diff(hk, rl)["p"] < 0.01 < 0.99 < permutation_mean_diff(rl, hk)["p"]
+    assert permutation_mean_diff(HK, RL)["splits"] == math.comb(20, 10)
+
+
+def test_lead_from_block():
+    rl = np.full((3, 1000), 1.0)
+    hk = np.full((3, 1000), 2.0)
+    assert lead_from_block(hk, rl) == 1
+    hk[:, :400] = 0.5  # behind in blocks 1-2, ahead from trial 401
+    assert lead_from_block(hk, rl) == 401
+    hk[:, 600:800] = 0.9  # behind again in block 4: the lead that stays starts at 801
+    assert lead_from_block(hk, rl) == 801
+    hk[:, 800:] = 1.0  # level (not ahead) in the last block
+    assert lead_from_block(hk, rl) is None
+    assert lead_from_block(hk, rl, block=100) is None
+
+
+def _synthetic(behind_until: int, late_gain: float, seed: int = 3):
+    """10 runs x 4000 trials: hk below rl up to ``behind_until``, then ``late_gain`` above."""
+    rng = np.random.default_rng(seed)
+    rl = 0.03 + 0.004 * rng.standard_normal((10, 1)) + 0.002 * rng.standard_normal((10, 4000))
+    hk = 0.03 + 0.004 * rng.standard_normal((10, 1)) + 0.002 * rng.standard_normal((10, 4000))
+    hk[:, :behind_until] -= 0.02
+    hk[:, behind_until:] += late_gain
+    return {"rl": rl, "hk": hk}
+
+
+def test_fig4_claim_at_the_end_only_and_reversed():
+    data = _synthetic(behind_until=3000, late_gain=0.03)
+    r = fig4_claim(data)
+    assert r["windows"]["A"]["trials"] == "1-4000" and r["windows"]["B"]["trials"] == "3801-4000"
+    assert r["windows"]["classroom"]["trials"] == "201-400"
+    for w, (lo, hi) in {"A": (1, 4000), "B": (3801, 4000), "classroom": (201, 400)}.items():
+        h, q = data["hk"][:, lo - 1:hi].mean(1), data["rl"][:, lo - 1:hi].mean(1)
+        ref = ss.mannwhitneyu(h, q, alternative="greater", method="exact")
+        assert r["windows"][w]["mann_whitney"]["U"] == ref.statistic
+        assert r["windows"][w]["mann_whitney"]["p"] == pytest.approx(ref.pvalue, rel=1e-12)
+        assert r["windows"][w]["median"]["hk"] == pytest.approx(np.median(h))
+        assert r["windows"][w]["ratio_of_means"]["ratio"] == pytest.approx(h.mean() / q.mean())
+    # mean over all trials: 0.75 x (-0.02) + 0.25 x 0.03 < 0, so A fails; B is 10 of 10 above
+    assert r["windows"]["B"]["mann_whitney"]["U"] == 100.0
+    assert r["windows"]["B"]["hk_above_best_rl"] == 10
+    assert not r["holm"]["A"]["reject"] and r["holm"]["B"]["reject"]
+    assert r["reading"] == CLAIM_READINGS[(False, True)] == "reproduced at the end only"
+    assert r["lead_from_trial"] == 3001
+    # the same runs with the names swapped: ahead over all trials, behind at the end
+    back = fig4_claim({"rl": data["hk"], "hk": data["rl"]})
+    assert back["holm"]["A"]["reject"] and not back["holm"]["B"]["reject"]
+    assert back["reading"] == CLAIM_READINGS[(True, False)] and back["lead_from_trial"] is None
+    # behind throughout: neither
+    never = fig4_claim(_synthetic(behind_until=4000, late_gain=0.0))
+    assert never["reading"] == "not reproduced" and never["lead_from_trial"] is None
+    # ahead from trial 1: both
+    both = fig4_claim(_synthetic(behind_until=0, late_gain=0.02))
+    assert both["reading"] == "reproduced" and both["lead_from_trial"] == 1
+    with pytest.raises(ValueError, match="trials >= 400"):
+        fig4_claim({"rl": data["rl"][:, :300], "hk": data["hk"][:, :300]})
+
+
+def test_step_converged_both_criteria():
+    rng = np.random.default_rng(7)
+    fine = 0.03 + 0.005 * rng.standard_normal(10)
+    noise = 0.002 * rng.standard_normal(10)
+    ok = step_converged(fine + noise, fine)
+    ref = ss.wilcoxon(fine + noise, fine, alternative="two-sided", method="exact")
+    assert ok["wilcoxon_p"] == pytest.approx(ref.pvalue) and ok["method"] == "exact"
+    assert ok["converged"] == (ref.pvalue > 0.2 and abs(noise.mean()) <= 0.1 * abs(fine.mean()))
+    assert ok["converged"]
+    # a small but consistent shift (3 %, every pair the same sign): p = 2 / 2^10, not converged
+    shifted = step_converged(fine * 1.03, fine)
+    assert shifted["rel_diff"] == pytest.approx(0.03) and shifted["faster_coarse"] == 10
+    assert shifted["wilcoxon_p"] == pytest.approx(2 / 1024) and not shifted["converged"]
+    # the pairs disagree in sign (p large), but one run far off moves the mean by more than 10 %
+    coarse = fine + np.where(np.arange(10) % 2 == 0, 0.001, -0.001) * (1 + np.arange(10) / 10)
+    coarse[9] += 0.05
+    far = step_converged(coarse, fine)
+    assert far["wilcoxon_p"] > 0.2 and far["rel_diff"] > 0.10 and not far["converged"]
+    # symmetric in the direction of the shift
+    assert not step_converged(fine / 1.03, fine)["converged"]
+    with pytest.raises(ValueError, match="paired"):
+        step_converged(fine[:5], fine)
