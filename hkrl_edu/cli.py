@@ -152,7 +152,8 @@ def _add_assignment(sub) -> None:
     pm.add_argument("source", type=Path, help="folder of reference notebooks")
     pm.add_argument("--out", type=Path, required=True, help="output folder (not the source)")
     pg = asub.add_parser("grade", help="grade submitted notebooks or modules, equation by equation")
-    pg.add_argument("submission", type=Path, nargs="+", help=".ipynb notebooks or .py modules")
+    pg.add_argument("submission", type=Path, nargs="*",
+                    help=".ipynb notebooks or .py modules (none with --nbgrader)")
     pg.add_argument("--source", type=Path, default=None,
                     help="the reference notebooks (folder or file): runs their hidden tests and "
                          "expects every exercise they define")
@@ -172,7 +173,20 @@ def _add_assignment(sub) -> None:
                     help="points: 'dC=6,dC.hidden=2' or a JSON file (default 3 per check, 1 per "
                          "hidden tests)")
     pg.add_argument("--seed", type=_nonneg_int, default=None,
-                    help="seed of the graded cases (default HKRL_EDU_GRADE_SEED, else 2011)")
+                    help="seed of the graded cases without a secret (default 2011, public)")
+    pg.add_argument("--secret-file", type=Path, default=None,
+                    help="file holding the course secret: every graded input (random cases, "
+                         "edge cases, hidden tests) is drawn from it")
+    pg.add_argument("--secret", default=None,
+                    help="the course secret itself (prefer --secret-file: shell history)")
+    pg.add_argument("--python-guards-only", action="store_true",
+                    help="grade without bubblewrap, with Python-level guards only (a student can "
+                         "undo them); recorded in the gradebook and the report")
+    pg.add_argument("--nbgrader", type=Path, default=None, metavar="COURSE_DIR",
+                    help="grade an nbgrader course's submitted/<student>/<assignment>/ and write "
+                         "the scores into its gradebook (with --assignment)")
+    pg.add_argument("--assignment", default=None,
+                    help="the nbgrader assignment to grade (with --nbgrader)")
 
 
 def build_parser() -> argparse.ArgumentParser:

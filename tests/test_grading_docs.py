@@ -58,8 +58,12 @@ def test_the_recipes_in_teaching_md_run_as_written(tmp_path):
     assert sum(lang == "python" for _, lang, _ in blocks) >= 3
     out = "\n".join(_run(_folder(tmp_path), with_slow=False))
     assert (tmp_path / "student" / "01_continuous_rl.ipynb").is_file()
-    assert (tmp_path / "grades.csv").read_text().splitlines()[1:] == [
-        "alice,4,4,8,8", "bob,0,0,0,8"]
+    rows = (tmp_path / "grades.csv").read_text().splitlines()[1:]
+    assert [r.split(",")[:6] for r in rows] == [["alice", "4", "4", "8", "8", "bubblewrap"],
+                                                ["bob", "0", "0", "0", "8", "bubblewrap"]]
+    # alice handed in the reference notebook itself: flagged for the teacher
+    assert "is the reference implementation up to names and layout" in rows[0]
+    assert rows[1].endswith(",bubblewrap,")
     assert "8/8 alice" in out and "bob,submissions/bob.ipynb,11,0,4,not implemented yet" in out
     assert (tmp_path / "reports" / "alice.csv").is_file()
     assert (tmp_path / "reports" / "alice.json").is_file()

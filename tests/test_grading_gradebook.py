@@ -35,7 +35,8 @@ def test_grade_a_class_into_a_gradebook_and_a_messages_file(class_dir, capsys):
     out = capsys.readouterr().out
     assert "alice: 8/8 points" in out and f"wrote {book}" in out
     rows = list(csv.DictReader(book.open()))
-    assert list(rows[0]) == ["student", "eq_11", "eq_12", "total", "max_total"]
+    assert list(rows[0]) == ["student", "eq_11", "eq_12", "total", "max_total", "isolation", "flags"]
+    assert {r["isolation"] for r in rows} == {"bubblewrap"}
     got = {r["student"]: (r["eq_11"], r["eq_12"], r["total"], r["max_total"]) for r in rows}
     # bob's Eq. (12) handles one sample and the edge cases, not a batch: partial credit
     assert got == {"alice": ("4", "4", "8", "8"), "bob": ("0", "2", "2", "8"),
@@ -71,7 +72,8 @@ def test_several_notebooks_of_one_student_make_one_row(tmp_path, capsys):
     assert "hidden tests do not run" in capsys.readouterr().err
     rows = list(csv.DictReader((tmp_path / "g.csv").open()))
     assert [r["student"] for r in rows] == ["alice", "bob"]
-    assert list(rows[0]) == ["student", "eq_E", "eq_11", "eq_12", "total", "max_total"]
+    assert list(rows[0]) == ["student", "eq_E", "eq_11", "eq_12", "total", "max_total", "isolation",
+                            "flags"]
     assert rows[0]["total"] == rows[0]["max_total"] == "9"
     assert (tmp_path / "m.csv").read_text().splitlines() == [",".join(MESSAGE_COLUMNS)]
     assert cli_main(["assignment", "grade", *subs, "--report", str(tmp_path / "r.csv")]) == 2

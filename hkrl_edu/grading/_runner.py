@@ -1,21 +1,47 @@
 """The grader's side of the sandbox: start it, send it cells and calls, survive whatever it does.
 
 :class:`Sandbox` is one student process (:mod:`hkrl_edu.grading._sandbox`) reached through two
-pipes; every reply has a deadline, and a process that overruns it, dies or answers nonsense is
-killed.  :class:`Submission` holds a submission's cells and keeps a sandbox alive for them: after a
-timeout or a crash it starts a fresh one and re-runs the cells (except a cell whose own top-level
-code hung or crashed), so that the rest of the grading goes on.
+pipes; every reply has a deadline and is checked for size and shape before it is parsed, and a
+process that overruns the deadline, dies or answers nonsense is killed.  :class:`Submission` holds
+a submission's cells and keeps a sandbox alive for them: after a timeout or a crash it starts a
+fresh one and re-runs the cells (except a cell whose own top-level code hung or crashed), so that
+the rest of the grading goes on.
+
+Isolation (``isolation=``):
+
+``"bwrap"``
+    The student's process runs under bubblewrap: new user, pid, network, IPC, UTS and cgroup
+    namespaces (``/proc`` shows no parent), uid and gid 65534, ``--die-with-parent``, a new
+    session, an environment holding only what numpy needs, and a read-only view of the file system
+    that holds the Python runtime's standard library, numpy and the sandbox script only (every
+    ``site-packages`` and ``dist-packages`` of the runtime is hidden, the grader's environment,
+    ``hkrl_edu``, the notebooks and the teacher's folders are not there); a private tmpfs ``/tmp``
+    is its only writable place.  The script then sets rlimits on CPU time, address space, file
+    size and processes before any submitted code runs.  :func:`bwrap_status` says whether
+    bubblewrap can start here.
+``"guards"``
+    A plain child process with the Python-level guards of :mod:`~hkrl_edu.grading._sandbox` only
+    (and the same rlimits): a student who undoes the guards from inside can reach the machine.
+    The grader uses it only when asked explicitly (``--python-guards-only``), and says so in the
+    gradebook and the report.
+``"auto"``
+    ``"bwrap"`` when it can start, else ``"guards"``: a student's own :func:`check` in a notebook,
+    where nothing is at stake.
 
 The grader never reads a file the student's process could write: outputs come back on the pipe as
-arrays, and comparisons happen in the grader's process (:mod:`hkrl_edu.grading.check`).
+arrays, and comparisons happen in the grader's process (:mod:`hkrl_edu.grading.check`).  Nothing
+of the grader's (expected values, the course secret, the reference notebooks) is sent to it.
 """
 
 from __future__ import annotations
 
+import functools
+import glob
 import itertools
 import json
 import os
 import select
+import shutil
 import signal
 import subprocess
 import sys
@@ -24,12 +50,36 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
+
 from hkrl_edu.grading import _sandbox
 
 PACKAGE_DIR = Path(__file__).resolve().parent.parent
 SANDBOX_SCRIPT = Path(_sandbox.__file__).resolve()
 #: Seconds a new sandbox may take to start (python + numpy) before its first request.
 STARTUP_ALLOWANCE = 60.0
+
+ISOLATIONS = ("bwrap", "guards", "auto")
+#: How each isolation is named in reports and gradebooks.
+ISOLATION_NAMES = {"bwrap": "bubblewrap", "guards": "python guards only"}
+#: Resource limits of the student's process (``_sandbox._set_limits``): CPU seconds, bytes of
+#: address space, bytes per file written, processes of its user.
+LIMITS = {"cpu": 900, "address_space": 4 * 2**30, "file_size": 64 * 2**20, "processes": 64,
+          "core": 0}
+#: Size of the private ``/tmp`` under bubblewrap (bytes).
+TMP_SIZE = 64 * 2**20
+#: Where the sandbox script and numpy are inside the bubblewrap view.
+BOX_DIR = "/opt/hkrl-sandbox"
+INSTALL_HINT = (
+    "install bubblewrap (Debian/Ubuntu: sudo apt-get install bubblewrap; Fedora: sudo dnf install "
+    "bubblewrap; Arch: sudo pacman -S bubblewrap). It needs Linux with unprivileged user "
+    "namespaces: on macOS or Windows, or in a container without them, grade in a Linux virtual "
+    "machine. To grade with Python-level guards only (a student can undo them), pass "
+    "--python-guards-only (grade(..., isolation='guards')): the gradebook and the report say so.")
+
+
+class IsolationUnavailable(ValueError):
+    """Bubblewrap is missing or cannot start here; the message says how to install it."""
 
 
 @dataclass
@@ -62,18 +112,130 @@ class SandboxDied(Exception):
 
 
 def _env() -> dict:
-    env = dict(os.environ)
-    for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
-        env[var] = "1"
-    env["MPLBACKEND"] = "Agg"
-    env.pop("PYTHONSTARTUP", None)
-    return env
+    """The student's whole environment: nothing of the grader's (no secret, no paths)."""
+    return {"PATH": "/usr/bin:/bin", "LANG": "C.UTF-8", "OPENBLAS_NUM_THREADS": "1",
+            "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1", "MPLBACKEND": "Agg",
+            "PYTHONHASHSEED": "0", "PYTHONDONTWRITEBYTECODE": "1"}
+
+
+def _interpreter() -> str:
+    """The base interpreter (not a virtual environment's, whose site-packages hold the grader)."""
+    return os.path.realpath(getattr(sys, "_base_executable", None) or sys.executable)
+
+
+def _numpy_dirs() -> list[Path]:
+    """numpy's package folder and, if there, the folder of its bundled libraries."""
+    pkg = Path(np.__file__).resolve().parent
+    libs = pkg.parent / "numpy.libs"
+    return [pkg] + ([libs] if libs.is_dir() else [])
+
+
+def _within(path: Path, root: Path) -> bool:
+    try:
+        path.relative_to(root)
+        return True
+    except ValueError:
+        return False
+
+
+def bwrap_command(blocked=()) -> list[str]:
+    """The bubblewrap command line that starts a student's process (before the script's own
+    arguments): the runtime read-only, every site-packages hidden, numpy and the script alone in
+    ``BOX_DIR``, a private ``/tmp``, new namespaces, uid 65534."""
+    bwrap = shutil.which("bwrap")
+    if bwrap is None:
+        raise IsolationUnavailable(f"bubblewrap (bwrap) is not installed: {INSTALL_HINT}")
+    exe = Path(_interpreter())
+    prefix = Path(os.path.realpath(sys.base_prefix))
+    cmd = [bwrap, "--unshare-all", "--unshare-user", "--uid", "65534", "--gid", "65534",
+           "--die-with-parent", "--new-session", "--hostname", "sandbox"]
+    roots: list[Path] = []
+    for top in ("/usr", "/lib", "/lib64", "/lib32", "/bin", "/sbin"):
+        if os.path.islink(top):
+            cmd += ["--symlink", os.readlink(top), top]
+        elif os.path.isdir(top):
+            cmd += ["--ro-bind", top, top]
+            roots.append(Path(top))
+    for extra in (prefix, exe.parent):
+        if not any(_within(extra, r) for r in roots):
+            cmd += ["--ro-bind", str(extra), str(extra)]
+            roots.append(extra)
+    hide = set()
+    for r in roots:
+        for pat in ("lib/python3*/site-packages", "lib/python3*/dist-packages",
+                    "local/lib/python3*/site-packages", "local/lib/python3*/dist-packages",
+                    "lib64/python3*/site-packages", "python3*/site-packages",
+                    "python3*/dist-packages", "python3/dist-packages"):
+            hide.update(Path(p) for p in glob.glob(str(r / pat)))
+    for p in (PACKAGE_DIR, Path(sys.prefix), *map(Path, blocked)):
+        p = Path(os.path.realpath(p))
+        if any(_within(p, r) for r in roots):
+            hide.add(p)
+    for p in sorted(hide):
+        if p.is_dir():
+            cmd += ["--tmpfs", str(p)]
+        elif p.exists():
+            cmd += ["--ro-bind", "/dev/null", str(p)]
+    for d in _numpy_dirs():
+        cmd += ["--ro-bind", str(d), f"{BOX_DIR}/site/{d.name}"]
+    cmd += ["--ro-bind", str(SANDBOX_SCRIPT), f"{BOX_DIR}/_sandbox.py",
+            "--proc", "/proc", "--dev", "/dev", "--size", str(TMP_SIZE), "--tmpfs", "/tmp",
+            "--chdir", "/tmp", "--", str(exe), "-I", "-S", "-B", f"{BOX_DIR}/_sandbox.py"]
+    return cmd
+
+
+@functools.lru_cache(maxsize=1)
+def bwrap_status() -> tuple[bool, str]:
+    """``(True, "")`` if bubblewrap starts the sandbox's Python with numpy here, else ``(False,
+    why)``, the why ending in how to install it (checked once per process)."""
+    try:
+        cmd = bwrap_command()
+    except IsolationUnavailable as exc:
+        return False, str(exc)
+    cmd = cmd[: cmd.index("-B") + 1] + ["-c", "import sys; sys.path.insert(0, "
+                                          f"'{BOX_DIR}/site'); import numpy"]
+    try:
+        proc = subprocess.run(cmd, env=_env(), stdin=subprocess.DEVNULL, capture_output=True,
+                              timeout=STARTUP_ALLOWANCE)
+    except (OSError, subprocess.TimeoutExpired) as exc:
+        return False, f"bubblewrap (bwrap) cannot start ({exc}): {INSTALL_HINT}"
+    if proc.returncode != 0:
+        err = proc.stderr.decode("utf-8", "replace").strip().splitlines()
+        return False, (f"bubblewrap (bwrap) cannot start here ({err[-1] if err else proc.returncode}"
+                       f"): {INSTALL_HINT}")
+    return True, ""
+
+
+def resolve_isolation(isolation: str) -> str:
+    """``"bwrap"`` or ``"guards"`` for ``isolation`` (one of :data:`ISOLATIONS`).
+
+    Raises
+    ------
+    IsolationUnavailable
+        For ``"bwrap"`` when bubblewrap is missing or cannot start (with how to install it).
+    ValueError
+        For an unknown value.
+    """
+    if isolation not in ISOLATIONS:
+        raise ValueError(f"isolation must be one of {ISOLATIONS}, got {isolation!r}")
+    if isolation == "guards":
+        return "guards"
+    ok, why = bwrap_status()
+    if ok:
+        return "bwrap"
+    if isolation == "auto":
+        return "guards"
+    raise IsolationUnavailable(why)
 
 
 class Sandbox:
-    """One student process.  ``blocked``: folders (and files) the submission may not read."""
+    """One student process.  ``blocked``: folders (and files) the submission may not read;
+    ``isolation``: ``"bwrap"`` or ``"guards"`` (see the module's docstring)."""
 
-    def __init__(self, blocked=(), workdir=None):
+    def __init__(self, blocked=(), workdir=None, isolation: str = "bwrap"):
+        if isolation not in ("bwrap", "guards"):
+            raise ValueError(f"isolation must be 'bwrap' or 'guards', got {isolation!r}")
+        self.isolation = isolation
         self._own_tmp = None
         if workdir is None:
             self._own_tmp = tempfile.TemporaryDirectory(prefix="hkrl-sandbox-")
@@ -85,25 +247,47 @@ class Sandbox:
         self._startup_error = ""
         self._start()
 
+    def _command(self, fd_in: int, fd_out: int) -> tuple[list[str], str]:
+        """``(argv, cwd)`` of the student's process."""
+        if self.isolation == "bwrap":
+            config = {"blocked": self.blocked, "path": [f"{BOX_DIR}/site"], "limits": LIMITS}
+            return bwrap_command(self.blocked) + [str(fd_in), str(fd_out),
+                                                  json.dumps(config)], str(self.workdir)
+        # python guards only: numpy alone on the path, through links in a private folder
+        site = Path(tempfile.mkdtemp(prefix="site-", dir=self.workdir))
+        for d in _numpy_dirs():
+            (site / d.name).symlink_to(d, target_is_directory=True)
+        cwd = Path(tempfile.mkdtemp(prefix="cwd-", dir=self.workdir))
+        config = {"blocked": self.blocked, "path": [str(site)], "limits": LIMITS}
+        return [_interpreter(), "-I", "-S", "-B", str(SANDBOX_SCRIPT), str(fd_in), str(fd_out),
+                json.dumps(config)], str(cwd)
+
     def _start(self) -> None:
         to_child_r, to_child_w = os.pipe()
         from_child_r, from_child_w = os.pipe()
-        cwd = Path(tempfile.mkdtemp(prefix="cwd-", dir=self.workdir))
         self._stderr = tempfile.TemporaryFile(dir=self.workdir)
-        config = json.dumps({"blocked": self.blocked})
-        self.proc = subprocess.Popen(
-            [sys.executable, str(SANDBOX_SCRIPT), str(to_child_r), str(from_child_w), config],
-            stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=self._stderr,
-            pass_fds=(to_child_r, from_child_w), cwd=str(cwd), env=_env(),
-            start_new_session=True,
-        )
-        os.close(to_child_r)
-        os.close(from_child_w)
         self._w, self._r = to_child_w, from_child_r
+        try:
+            argv, cwd = self._command(to_child_r, from_child_w)
+            self.proc = subprocess.Popen(
+                argv, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=self._stderr,
+                pass_fds=(to_child_r, from_child_w), cwd=cwd, env=_env(),
+                start_new_session=True,
+            )
+        except (OSError, ValueError) as exc:
+            self.proc = None
+            for fd in (to_child_r, from_child_w, to_child_w, from_child_r):
+                os.close(fd)
+            self._startup_error = f"the sandbox could not be started: {exc}"
+            return
+        finally:
+            if self.proc is not None:
+                os.close(to_child_r)
+                os.close(from_child_w)
         try:  # python and numpy start, the guards go up: then the limits are the items' own
             reply, _ = self._read_frame(time.monotonic() + STARTUP_ALLOWANCE)
             if reply.get("status") != "ready":
-                raise ValueError(f"an unexpected first reply {reply!r}")
+                raise ValueError(f"an unexpected first reply {str(reply)[:200]}")
         except (TimeoutError, EOFError, OSError, ValueError) as exc:
             code = self.kill()
             self._startup_error = self._crash_message(code, exc)
@@ -129,21 +313,33 @@ class Sandbox:
             self.kill()
             raise SandboxDied(Outcome("timeout", message=f"timed out after {timeout:g} s "
                                                           "(an infinite loop?)")) from None
-        except (EOFError, OSError, ValueError) as exc:
+        except EOFError as exc:  # the process ended: let it finish to learn its exit code
+            code = self.kill(grace=2.0)
+            raise SandboxDied(Outcome("crashed", message=self._crash_message(code, exc))) from None
+        except (OSError, ValueError, RecursionError, MemoryError) as exc:
             code = self.kill()
             raise SandboxDied(Outcome("crashed", message=self._crash_message(code, exc))) from None
         return reply, out
 
     def exec_cell(self, code: str, filename: str, timeout: float) -> Outcome:
         reply, _ = self.request({"op": "exec", "code": code, "filename": filename}, None, timeout)
-        return _outcome(reply, {})
+        return self._checked(reply, {})
+
+    def _checked(self, reply: dict, arrays: dict) -> Outcome:
+        """The reply as an :class:`Outcome`; a malformed one kills the process (a crash)."""
+        try:
+            return _outcome(reply, arrays)
+        except (ValueError, TypeError, KeyError, RecursionError, MemoryError) as exc:
+            code = self.kill()
+            raise SandboxDied(Outcome("crashed", message=self._crash_message(
+                code, f"a malformed reply: {str(exc)[:200]}"))) from None
 
     def call(self, name: str, args: tuple, kwargs: dict, timeout: float) -> Outcome:
         arrays: dict = {}
         header = {"op": "call", "name": name, "args": _sandbox.encode(tuple(args), arrays),
                   "kwargs": _sandbox.encode(dict(kwargs), arrays)}
         reply, out = self.request(header, arrays, timeout)
-        return _outcome(reply, out)
+        return self._checked(reply, out)
 
     # -- pipes -----------------------------------------------------------------------------------
 
@@ -176,15 +372,20 @@ class Sandbox:
         return b"".join(chunks)
 
     def _read_frame(self, deadline: float) -> tuple[dict, dict]:
+        """One reply, its size checked before it is read and its shape before it is parsed."""
         n_head, n_body = _sandbox._PREFIX.unpack(self._read_exact(_sandbox._PREFIX.size, deadline))
-        if n_head + n_body > _sandbox.MAX_FRAME:
-            raise ValueError(f"a reply of {n_head + n_body} bytes is too large")
+        lim = _sandbox.REPLY_LIMITS
+        if n_head > lim["header"] or n_body > lim["body"]:
+            raise ValueError(f"a reply of {n_head} + {n_body} bytes is too large (at most "
+                             f"{lim['header']} + {lim['body']})")
         head = self._read_exact(n_head, deadline)
-        return _sandbox.unpack_body(head, self._read_exact(n_body, deadline))
+        return _sandbox.unpack_reply(head, self._read_exact(n_body, deadline))
 
     # -- ending ----------------------------------------------------------------------------------
 
     def _crash_message(self, code, exc) -> str:
+        if self.isolation == "bwrap" and code is not None and 128 < code < 128 + 65:
+            code = 128 - code  # bubblewrap's init passes a signal on as 128 + its number
         if code is None or code == 0:
             msg = f"the grading process stopped answering ({exc})"
         elif code < 0:
@@ -208,11 +409,17 @@ class Sandbox:
             return ""
         return " | ".join(ln for ln in text.splitlines() if ln.strip())[-n:]
 
-    def kill(self):
-        """Kill the process (and its group); return its exit code."""
+    def kill(self, grace: float = 0.0):
+        """Kill the process (and its group), after waiting up to ``grace`` seconds for it to end
+        by itself; return its exit code."""
         if self.proc is None:
             return None
         proc, self.proc = self.proc, None
+        if grace > 0 and proc.poll() is None:
+            try:
+                proc.wait(timeout=grace)
+            except subprocess.TimeoutExpired:
+                pass
         if proc.poll() is None:
             try:
                 os.killpg(proc.pid, signal.SIGKILL)
@@ -246,20 +453,29 @@ class Sandbox:
             pass
 
 
+def _text(value, n: int = 2000) -> str:
+    return str(value)[:n]
+
+
 def _outcome(reply: dict, arrays: dict) -> Outcome:
-    status = str(reply.get("status", "crashed"))
+    """An :class:`Outcome` from a reply; ``ValueError`` on a reply :mod:`_sandbox` does not send."""
+    status = _text(reply.get("status", "crashed"), 40)
     if status == "ok":
         value = _sandbox.decode(reply["value"], arrays) if "value" in reply else None
         return Outcome("ok", value=value)
     if status == "raised":
-        return Outcome("raised", exc_type=str(reply.get("type", "Exception")),
-                       bases=tuple(map(str, reply.get("bases", ()))),
-                       message=str(reply.get("message", "")), where=str(reply.get("where", "")))
+        bases = reply.get("bases", ())
+        if not isinstance(bases, list) or len(bases) > 100:
+            raise ValueError("a reply's exception bases must be a short list")
+        return Outcome("raised", exc_type=_text(reply.get("type", "Exception"), 200),
+                       bases=tuple(_text(b, 200) for b in bases),
+                       message=_text(reply.get("message", "")), where=_text(reply.get("where", "")))
     if status == "syntax":
-        return Outcome("syntax", line=int(reply.get("line") or 0),
-                       message=str(reply.get("message", "")))
+        line = reply.get("line") or 0
+        return Outcome("syntax", line=int(line) if isinstance(line, int) else 0,
+                       message=_text(reply.get("message", "")))
     if status == "missing":
-        return Outcome("missing", exc_type=str(reply.get("type", "missing")))
+        return Outcome("missing", exc_type=_text(reply.get("type", "missing"), 200))
     return Outcome("crashed", message=f"an unexpected reply ({status!r})")
 
 
@@ -282,7 +498,8 @@ class Submission:
     exception, a timeout or a crash); a cell that hung or crashed is left out of later restarts.
     """
 
-    def __init__(self, cells, *, timeout: float, blocked=()):
+    def __init__(self, cells, *, timeout: float, blocked=(), isolation: str = "bwrap"):
+        self.isolation = resolve_isolation(isolation)
         self.cells = list(cells)
         self.timeout = float(timeout)
         self.blocked = list(blocked)
@@ -297,7 +514,7 @@ class Submission:
         if self._box is not None and self._box.proc is not None:
             return self._box
         while True:
-            box = Sandbox(self.blocked, workdir=self._tmp.name)
+            box = Sandbox(self.blocked, workdir=self._tmp.name, isolation=self.isolation)
             try:
                 for cell in self.cells:
                     if cell.id not in self._skip:

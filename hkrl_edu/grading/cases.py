@@ -116,9 +116,15 @@ def _label_seed(label: str) -> int:
 
 def cases(label: str, seed: int = 0, n_cases: int = N_CASES) -> list[Case]:
     """The cases of ``label``: ``n_cases`` draws of each random template, then the edge cases, in
-    the order of :data:`FAMILIES`.  The same ``(label, seed, n_cases)`` gives the same inputs."""
+    the order of :data:`FAMILIES`.  The same ``(label, seed, n_cases)`` gives the same inputs.
+
+    The edge cases keep their property (``s(0) = 0``, clipping beyond V0 and V1, ...) but draw
+    their other values from the seed too, so that a graded edge case is no more predictable than
+    a random one."""
     if int(n_cases) < 1:
         raise ValueError(f"n_cases must be an integer >= 1, got {n_cases!r}")
+    if int(seed) < 0:
+        raise ValueError(f"seed must be an integer >= 0, got {seed!r}")
     rng = np.random.default_rng([int(seed), _label_seed(label)])
     drawn: list[Case] = []
     for family, tpl in _TEMPLATES.get(label, []):
@@ -126,8 +132,9 @@ def cases(label: str, seed: int = 0, n_cases: int = N_CASES) -> list[Case]:
             case = tpl(rng)
             case.family = family
             drawn.append(case)
+    edge_rng = np.random.default_rng([int(seed), _label_seed(label), 1])
     for edges in _EDGES.get(label, []):
-        for case in edges():
+        for case in edges(edge_rng):
             case.family = EDGE
             drawn.append(case)
     rank = {f: i for i, f in enumerate(FAMILIES)}
@@ -140,6 +147,25 @@ def families(label: str, seed: int = 0, n_cases: int = N_CASES) -> dict[str, lis
     for case in cases(label, seed, n_cases):
         out.setdefault(case.family, []).append(case)
     return out
+
+
+#: The seed ``hidden_rng`` draws from while the grader runs a submission's hidden tests (set by
+#: :func:`hkrl_edu.grading.grade.grade`, in the grader's process only).
+_HIDDEN_SEED: list = []
+
+
+def hidden_rng(label: str) -> np.random.Generator:
+    """The random generator of a hidden-tests cell of equation ``label``.
+
+    While ``hkrl-edu assignment grade`` runs the hidden tests it is drawn from the course secret
+    (or the grading seed), in the grader's process; anywhere else (a reference notebook run as
+    practice, nbgrader's own autograde) from the public
+    :data:`~hkrl_edu.grading.policy.PRACTICE_SEED`, so that those tests are visible practice.
+    """
+    from hkrl_edu.grading import policy
+
+    seed = _HIDDEN_SEED[-1] if _HIDDEN_SEED else policy.PRACTICE_SEED
+    return np.random.default_rng([int(seed), _label_seed(str(label)), 2])
 
 
 def extra_functions(label: str) -> dict[str, Callable]:

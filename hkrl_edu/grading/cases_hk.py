@@ -27,10 +27,11 @@ def _c5_batch(rng):
 
 
 @_edges("5")
-def _e5():
+def _e5(rng):
+    k = int(rng.integers(2, 5))
     return [
-        Case("sigma = 0: u = s(A)", (np.array([0.0, 1.0, -3.0]), np.ones(3), 0.0)),
-        Case("A = 0: u = s(sigma K)", (np.zeros(2), np.array([1.0, -1.0]), 0.5)),
+        Case("sigma = 0: u = s(A)", (_randn(rng, 3, scale=2.0), _randn(rng, 3), 0.0)),
+        Case("A = 0: u = s(sigma K)", (np.zeros(k), _randn(rng, k), float(rng.uniform(0.1, 1)))),
     ]
 
 
@@ -61,10 +62,10 @@ def _c6_shared(rng):
 
 
 @_edges("6")
-def _e6():
+def _e6(rng):
     return [
-        Case("C = 0: K = tanh(C0)", (np.ones(4), np.zeros((3, 4)), np.array([0.5, -1.0, 0.0]))),
-        Case("C = I, C0 = 0: K = tanh(x)", (np.array([0.3, -0.7]), np.eye(2), np.zeros(2))),
+        Case("C = 0: K = tanh(C0)", (_randn(rng, 4), np.zeros((3, 4)), _randn(rng, 3))),
+        Case("C = I, C0 = 0: K = tanh(x)", (_randn(rng, 2), np.eye(2), np.zeros(2))),
     ]
 
 
@@ -93,8 +94,8 @@ def _c7_pendulum(rng):
 
 
 @_edges("7")
-def _e7():
-    return [Case("u = 0: x_hat = D0", (np.zeros(3), np.ones((4, 3)), np.arange(4.0)))]
+def _e7(rng):
+    return [Case("u = 0: x_hat = D0", (np.zeros(3), _randn(rng, 4, 3), _randn(rng, 4)))]
 
 
 # Eq. (dD): model_update(xi, u, eps_D=0.1, eps_D0=None)
@@ -121,10 +122,11 @@ def _cdD_rates(rng):
 
 
 @_edges("dD")
-def _edD():
+def _edD(rng):
     return [
-        Case("xi = 0: no change", (np.zeros(4), np.ones(3))),
-        Case("eps_D0 = None means 0.2 eps_D", (np.ones(2), np.ones(2), 0.5, None)),
+        Case("xi = 0: no change", (np.zeros(4), rng.uniform(-1, 1, 3))),
+        Case("eps_D0 = None means 0.2 eps_D",
+             (_randn(rng, 2), rng.uniform(-1, 1, 2), float(rng.uniform(0.1, 1)), None)),
     ]
 
 
@@ -158,13 +160,12 @@ def _c8_batch(rng):
 
 
 @_edges("8")
-def _e8():
-    D = np.array([[1.0, 0.5], [0.0, 2.0], [0.3, -1.0]])
-    eta = np.array([0.1, -0.2])
+def _e8(rng):
+    D, eta = _randn(rng, 3, 2), _randn(rng, 2, scale=0.2)
     return [
         Case(
             "xi = D eta: Eq. (8) holds, residual 0",
-            (np.array([0.2, 0.4]), eta, D @ eta, D, np.ones(3)),
+            (rng.uniform(-1, 1, 2), eta, D @ eta, D, _randn(rng, 3)),
         )
     ]
 
@@ -198,9 +199,9 @@ def _c9_square(rng):
 
 
 @_edges("9")
-def _e9():
-    D = np.array([[1.0, 0.0], [0.0, 2.0], [0.0, 0.0]])
-    return [Case("xi = D e with lambda_D = 0: eta = e", (D @ np.array([0.5, -0.25]), D, 0.0))]
+def _e9(rng):
+    D = _wellcond(rng, (), 3, 2)
+    return [Case("xi = D e with lambda_D = 0: eta = e", (D @ _randn(rng, 2), D, 0.0))]
 
 
 # Eq. (J): loop_jacobian(gp, C, D)
@@ -228,17 +229,8 @@ def _cJ_pendulum(rng):
 
 
 @_edges("J")
-def _eJ():
-    return [
-        Case(
-            "g' = 1: J = C D",
-            (
-                np.ones(2),
-                np.array([[1.0, 2.0, 0.0], [0.0, 1.0, -1.0]]),
-                np.array([[1.0, 0.0], [0.0, 1.0], [1.0, 1.0]]),
-            ),
-        )
-    ]
+def _eJ(rng):
+    return [Case("g' = 1: J = C D", (np.ones(2), _randn(rng, 2, 3), _randn(rng, 3, 2)))]
 
 
 # Eq. (nu): shift(eta, J) and Eq. (10): error_from_eta(eta, J) take the same inputs
@@ -258,16 +250,17 @@ def _cnu_pendulum(rng):
 
 
 @_edges("nu")
-def _enu():
-    return [Case("J = 2 I: nu = eta / 2", (np.array([1.0, -3.0]), 2.0 * np.eye(2)))]
+def _enu(rng):
+    c = float(np.round(rng.uniform(0.5, 3), 3))
+    return [Case(f"J = {c:g} I: nu = eta / {c:g}", (_randn(rng, 2), c * np.eye(2)))]
 
 
 # Eq. (10): error_from_eta(eta, J); its random cases are those of Eq. (nu) above
 @_edges("10")
-def _e10():
+def _e10(rng):
     return [
-        Case("J = I: E = |eta|^2", (np.array([1.0, 2.0]), np.eye(2))),
-        Case("eta = 0: E = 0", (np.zeros(3), np.diag([1.0, 2.0, 3.0]))),
+        Case("J = I: E = |eta|^2", (_randn(rng, 2), np.eye(2))),
+        Case("eta = 0: E = 0", (np.zeros(3), np.diag(rng.uniform(0.5, 3, 3)))),
     ]
 
 
@@ -283,10 +276,11 @@ def _cE_batch(rng):
 
 
 @_edges("E")
-def _eE():
+def _eE(rng):
+    a = float(np.round(rng.uniform(0.5, 2), 3))
     return [
-        Case("nu = (3, 4): E = 25", (np.array([3.0, 4.0]),)),
-        Case("nu = 0: E = 0", (np.zeros(1),)),
+        Case(f"nu = ({3 * a:g}, {4 * a:g}): E = {25 * a * a:g}", (np.array([3.0, 4.0]) * a,)),
+        Case("nu = 0: E = 0", (np.zeros(int(rng.integers(1, 4))),)),
     ]
 
 
@@ -326,21 +320,9 @@ def _cdC_pendulum(rng):
 
 
 @_edges("dC")
-def _edC():
-    return [
-        Case(
-            "eta = 0 and nu = 0: no change",
-            (
-                np.ones(3),
-                np.zeros(3),
-                np.zeros(3),
-                np.full(3, 0.5),
-                np.full(3, 0.5),
-                np.ones(4),
-                np.ones((4, 3)),
-            ),
-        )
-    ]
+def _edC(rng):
+    chi, _, _, g, gp, x, D = _hk_inputs(rng, (), 4, 3)
+    return [Case("eta = 0 and nu = 0: no change", (chi, np.zeros(3), np.zeros(3), g, gp, x, D))]
 
 
 # Eq. (dC0): bias_update(chi, eta, g, gp, eps_C=0.1)
@@ -357,11 +339,13 @@ def _cdC0_batch(rng):
 
 
 @_edges("dC0")
-def _edC0():
+def _edC0(rng):
+    eps = float(np.round(rng.uniform(0.05, 0.5), 3))
     return [
-        Case("g = 0 (z = 0): no change", (np.ones(2), np.ones(2), np.zeros(2), np.ones(2))),
+        Case("g = 0 (z = 0): no change",
+             (_randn(rng, 2), _randn(rng, 2), np.zeros(2), rng.uniform(0.2, 1, 2))),
         Case(
-            "chi = eta = g = gp = 1, eps_C = 0.1: dC0 = -0.2",
-            (np.ones(1), np.ones(1), np.ones(1), np.ones(1), 0.1),
+            f"chi = eta = g = gp = 1, eps_C = {eps:g}: dC0 = {-2 * eps:g}",
+            (np.ones(1), np.ones(1), np.ones(1), np.ones(1), eps),
         ),
     ]

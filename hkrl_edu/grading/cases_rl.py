@@ -43,11 +43,13 @@ def _c1_axes(rng):
 
 
 @_edges("1")
-def _e1():
+def _e1(rng):
+    sig, u_max = float(rng.uniform(0.1, 1)), float(rng.uniform(1, 6))
     return [
-        Case("A = n = 0 gives u = 0", (0.0, 0.0, 0.5)),
-        Case("sigma = 0: no probe", (np.array([0.3, -1.2]), np.array([5.0, -5.0]), 0.0, 5.0)),
-        Case("a large A saturates at u_max", (np.array([1e6, -1e6]), np.zeros(2), 0.5, 5.0)),
+        Case("A = n = 0 gives u = 0", (0.0, 0.0, sig)),
+        Case("sigma = 0: no probe", (_randn(rng, 2), _randn(rng, 2, scale=5.0), 0.0, u_max)),
+        Case("a large A saturates at u_max",
+             (np.array([1e6, -1e6]) * rng.uniform(1, 10), np.zeros(2), sig, u_max)),
     ]
 
 
@@ -77,13 +79,10 @@ def _c2_shared(rng):
 
 
 @_edges("2")
-def _e2():
-    return [
-        Case(
-            "constant weights w_i = 2.5: A = 2.5 (the basis sums to 1)",
-            (np.full(6, 2.5), np.full(6, 1 / 6)),
-        )
-    ]
+def _e2(rng):
+    c, k = float(np.round(rng.uniform(-3, 3), 3)), int(rng.integers(3, 10))
+    return [Case(f"constant weights w_i = {c:g}: A = {c:g} (the basis sums to 1)",
+                 (np.full(k, c), _basis(rng, k)))]
 
 
 # Eq. (3): actor_update(delta, n, dA_dw, eta_A, dt)
@@ -110,13 +109,11 @@ def _c3_axes(rng):
 
 
 @_edges("3")
-def _e3():
+def _e3(rng):
+    k, eta, dt = int(rng.integers(3, 9)), float(rng.uniform(1, 10)), float(rng.uniform(0.005, 0.05))
     return [
-        Case("delta = 0: no update", (0.0, 1.0, np.full(4, 0.25), 5.0, 0.02)),
-        Case(
-            "delta = n = 1, eta_A = 5, dt = 0.02: dw = 0.1 b",
-            (1.0, 1.0, np.full(4, 0.25), 5.0, 0.02),
-        ),
+        Case("delta = 0: no update", (0.0, float(_randn(rng)), _basis(rng, k), eta, dt)),
+        Case("delta = n = 1: dw = eta_A dt dA/dw", (1.0, 1.0, _basis(rng, k), eta, dt)),
     ]
 
 
@@ -142,10 +139,11 @@ def _c4_broadcast(rng):
 
 
 @_edges("4")
-def _e4():
+def _e4(rng):
+    tau = float(rng.uniform(0.2, 3))
     return [
-        Case("V = V_dot = 0: delta = r", (np.array([1.0, -2.0]), np.zeros(2), np.zeros(2), 1.0)),
-        Case("r = V_dot = 0, V = 1, tau = 0.5: delta = -2", (0.0, 1.0, 0.0, 0.5)),
+        Case("V = V_dot = 0: delta = r", (_randn(rng, 2), np.zeros(2), np.zeros(2), tau)),
+        Case("r = V_dot = 0, V = 1: delta = -1/tau", (0.0, 1.0, 0.0, tau)),
     ]
 
 
@@ -161,11 +159,13 @@ def _cs_batch(rng):
 
 
 @_edges("s")
-def _es():
+def _es(rng):
+    k = int(rng.integers(2, 7))
+    sign = rng.choice([-1.0, 1.0], k)
     return [
-        Case("s(0) = 0", (0.0,)),
-        Case("s(2/pi) = 1/2", (np.array([2 / np.pi, -2 / np.pi]),)),
-        Case("s(+-1e8) -> +-1", (np.array([1e8, -1e8]),)),
+        Case("s(0) = 0", (np.zeros(int(rng.integers(1, 4))),)),
+        Case("s(2/pi) = 1/2 and s(-2/pi) = -1/2", (sign * (2 / np.pi),)),
+        Case("s(+-1e8) -> +-1", (sign * 10.0 ** rng.uniform(7, 9, k),)),
     ]
 
 
@@ -184,14 +184,14 @@ def _csig_batch(rng):
 
 
 @_edges("sigma")
-def _esig():
+def _esig(rng):
+    V0 = float(rng.uniform(-2, -0.5))
+    V1, s0 = V0 + float(rng.uniform(0.5, 3)), float(rng.uniform(0.1, 1))
+    out = np.concatenate([V0 - rng.uniform(0.1, 5, 2), V1 + rng.uniform(0.1, 5, 2)])
     return [
-        Case("V = V0 gives sigma0, V = V1 gives 0", (np.array([-1.0, 1.0]), 0.5, -1.0, 1.0)),
-        Case(
-            "below V0 stays sigma0, above V1 stays 0 (clipped)",
-            (np.array([-5.0, -1.5, 1.5, 5.0]), 0.5, -1.0, 1.0),
-        ),
-        Case("halfway: sigma0 / 2", (0.0, 0.5, -1.0, 1.0)),
+        Case("V = V0 gives sigma0, V = V1 gives 0", (np.array([V0, V1]), s0, V0, V1)),
+        Case("below V0 stays sigma0, above V1 stays 0 (clipped)", (out, s0, V0, V1)),
+        Case("halfway: sigma0 / 2", (0.5 * (V0 + V1), s0, V0, V1)),
     ]
 
 
@@ -218,12 +218,11 @@ def _cn_axes(rng):
 
 
 @_edges("noise")
-def _en():
+def _en(rng):
+    dt, tau_n = float(rng.uniform(0.005, 0.05)), float(rng.uniform(0.05, 0.5))
     return [
-        Case(
-            "N = 0: pure decay n exp(-dt/tau_n)", (np.array([1.0, -2.0]), np.zeros(2), 0.02, 0.1)
-        ),
-        Case("n = 0: the innovation sqrt(1 - a^2) N", (0.0, 1.0, 0.02, 0.1)),
+        Case("N = 0: pure decay n exp(-dt/tau_n)", (_randn(rng, 2), np.zeros(2), dt, tau_n)),
+        Case("n = 0: the innovation sqrt(1 - a^2) N", (0.0, float(_randn(rng)), dt, tau_n)),
     ]
 
 
@@ -245,16 +244,11 @@ def _c11_batch(rng):
 
 
 @_edges("11")
-def _e11():
+def _e11(rng):
+    dt, tau = float(rng.uniform(0.005, 0.05)), float(rng.uniform(0.3, 3))
     return [
-        Case(
-            "V = V_prev = 0: delta = r",
-            (np.array([1.0, -2.0]), np.zeros(2), np.zeros(2), 0.02, 1.0),
-        ),
-        Case(
-            "r = 0, V = V_prev = 1, dt = 0.02, tau = 1: delta = -1/tau = -1",
-            (0.0, 1.0, 1.0, 0.02, 1.0),
-        ),
+        Case("V = V_prev = 0: delta = r", (_randn(rng, 2), np.zeros(2), np.zeros(2), dt, tau)),
+        Case("r = 0, V = V_prev = 1: delta = -1/tau", (0.0, 1.0, 1.0, dt, tau)),
     ]
 
 
@@ -278,8 +272,10 @@ def _c12_axes(rng):
 
 
 @_edges("12")
-def _e12():
-    return [Case("delta = 0: no update", (0.0, np.full(4, 0.25), 1.0, 0.02))]
+def _e12(rng):
+    k = int(rng.integers(3, 9))
+    return [Case("delta = 0: no update", (0.0, _basis(rng, k), float(rng.uniform(0.1, 2)),
+                                          float(rng.uniform(0.005, 0.05))))]
 
 
 # Eq. (2), the basis: ngnet_basis(x, mu, rho)
@@ -344,19 +340,21 @@ def _c2b_axes(rng):
 
 
 @_edges("2")
-def _e2b():
-    mu = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]])
+def _e2b(rng):
+    c, r = _randn(rng, 2), float(rng.uniform(0.5, 2))
+    mu = c + np.array([[0.0, 0.0], [r, 0.0], [0.0, r]])
+    far = c + np.array([rng.choice([-1.0, 1.0]) * rng.uniform(200, 400), float(_randn(rng))])
     return [
-        Case("one centre (K = 1): b = 1", (np.array([0.3, -0.2]), mu[:1], np.ones(2)),
+        Case("one centre (K = 1): b = 1", (_randn(rng, 2), mu[:1], rng.uniform(0.5, 2, 2)),
              fn="ngnet_basis"),
         Case(
-            "far from every centre (x = (300, 0)): the basis still sums to 1",
-            (np.array([300.0, 0.0]), mu, np.array([0.5, 0.5])),
+            "far from every centre (|x - mu| > 200): the basis still sums to 1",
+            (far, mu, np.full(2, rng.uniform(0.3, 0.8))),
             fn="ngnet_basis",
         ),
         Case(
             "x on a centre, equal widths: the basis is symmetric in the other two",
-            (np.zeros(2), mu, np.ones(2)),
+            (c.copy(), mu, np.full(2, rng.uniform(0.5, 2))),
             fn="ngnet_basis",
         ),
     ]

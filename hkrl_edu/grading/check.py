@@ -232,7 +232,8 @@ def _submission_for(units, timeout: float) -> Submission:
         _close_live()
         cells = [Cell(f"cell{i}", code, filename, [], "the exercise cell")
                  for i, (code, filename) in enumerate(units)]
-        _LIVE.update(key=key, sub=Submission(cells, timeout=timeout, blocked=_blocked()))
+        _LIVE.update(key=key, sub=Submission(cells, timeout=timeout, blocked=_blocked(),
+                                             isolation="auto"))
     return _LIVE["sub"]
 
 

@@ -9,7 +9,12 @@ proxies into the sandbox; their code never reaches the student's process.
 
 Nothing a submission does stops the grader: a syntax error or an exception zeroes that cell's
 equation(s); a call running longer than ``timeout`` seconds, or a crash of the interpreter, zeroes
-that family of cases, and grading goes on in a fresh process.
+that family of cases, and grading goes on in a fresh process.  The student's process runs under
+bubblewrap (``isolation="bwrap"``, the default; :mod:`hkrl_edu.grading._runner`), and grading
+refuses to start where bubblewrap cannot, unless ``isolation="guards"`` is asked for explicitly.
+
+The graded inputs (the three families and the hidden tests) are drawn from the course secret
+(``secret``, see :mod:`hkrl_edu.grading.policy`), so that no student can compute them in advance.
 """
 
 from __future__ import annotations
@@ -26,7 +31,7 @@ import numpy as np
 
 from hkrl_edu.equations import EQUATIONS
 from hkrl_edu.grading import cases, notebooks, policy
-from hkrl_edu.grading._runner import Cell, Submission
+from hkrl_edu.grading._runner import ISOLATION_NAMES, Cell, Submission, resolve_isolation
 from hkrl_edu.grading.check import (
     RECORDED,
     CheckFailed,
@@ -49,11 +54,21 @@ class GradeReport:
     submission: str
     results: list
     error: str = ""
-    seed: int = policy.GRADE_SEED
+    seed: int | None = policy.GRADE_SEED
     timeout: float = 120.0
     source: str | None = None
+    isolation: str = "bwrap"
+    secret: str | None = None
+    flags: tuple = ()
+    extra: tuple = ()
 
-    CSV_COLUMNS = ("submission", "label", "function", "points", "max_points", "passed", "message")
+    CSV_COLUMNS = ("submission", "label", "function", "points", "max_points", "passed", "message",
+                   "isolation", "flags")
+
+    @property
+    def isolation_name(self) -> str:
+        """``bubblewrap`` or ``python guards only``."""
+        return ISOLATION_NAMES.get(self.isolation, self.isolation)
 
     @property
     def total(self) -> float:
@@ -76,6 +91,13 @@ class GradeReport:
         w = [max(len(row[k]) for row in rows) for k in range(4)]
         msgs = ["message"] + [r.one_line() for r in self.results]
         lines = [f"{self.submission}: {self.total:g}/{self.max_total:g} points"]
+        if self.isolation != "bwrap":
+            lines.append(f"isolation: {self.isolation_name} (the student's code was not isolated "
+                         "by the operating system)")
+        for flag in self.flags:
+            lines.append(f"flag: {flag}")
+        for lab in self.extra:
+            lines.append(f"not graded: Eq. ({lab}) is not part of this assignment")
         if self.error:
             lines.append(f"error: {self.error}")
         for row, msg in zip(rows, msgs, strict=True):
@@ -102,7 +124,9 @@ class GradeReport:
         except Exception:  # noqa: BLE001 - not installed as a distribution
             ver = None
         return {"submission": self.submission, "total": self.total, "max_total": self.max_total,
-                "error": self.error, "seed": self.seed, "timeout": self.timeout,
+                "error": self.error, "seed": self.seed, "secret": self.secret,
+                "isolation": self.isolation_name, "flags": list(self.flags),
+                "not_graded": list(self.extra), "timeout": self.timeout,
                 "source": self.source, "hkrl_edu_version": ver,
                 "results": [r.to_dict() for r in self.results]}
 
@@ -113,16 +137,37 @@ class GradeReport:
             raise ValueError(f"report must end in .csv or .json, got {str(path)!r}")
         path.parent.mkdir(parents=True, exist_ok=True)
         if path.suffix.lower() == ".json":
-            path.write_text(json.dumps(self.to_dict(), indent=1) + "\n", encoding="utf-8")
-            return path
+            return atomic_write(path, json.dumps(self.to_dict(), indent=1) + "\n")
         buf = io.StringIO()
         wr = csv.writer(buf, lineterminator="\n")
         wr.writerow(self.CSV_COLUMNS)
+        flags = " | ".join(self.flags)
         for r in self.results:
             wr.writerow([self.submission, r.label, r.name, f"{r.points:g}", f"{r.max_points:g}",
-                         int(bool(r.passed)), r.one_line()])
-        path.write_text(buf.getvalue(), encoding="utf-8")
-        return path
+                         int(bool(r.passed)), r.one_line(), self.isolation_name, flags])
+        return atomic_write(path, buf.getvalue())
+
+
+def atomic_write(path, text: str) -> Path:
+    """Write ``text`` to ``path`` through a temporary file in the same folder and a rename: a
+    reader sees the old file or the new one, never half of one."""
+    import os
+    import tempfile
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8", newline="") as fh:
+            fh.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        raise
+    return path
 
 
 # -- the reference notebooks ----------------------------------------------------------------------
@@ -255,13 +300,16 @@ def _names(labels) -> dict[str, str]:
     return names
 
 
-def run_hidden(label: str, code: str, sub, names: dict, points: float) -> FamilyResult:
-    """Run an equation's hidden-test code here, the student's functions as proxies."""
+def run_hidden(label: str, code: str, sub, names: dict, points: float,
+               seed: int | None = None) -> FamilyResult:
+    """Run an equation's hidden-test code here, the student's functions as proxies; its
+    ``hidden_rng`` draws from ``seed`` (the course secret's, or the grading seed)."""
     ns = {"np": np, "check": check, "check_cases": check_cases, "Case": cases.Case,
-          "__name__": "__hidden_tests__"}
+          "hidden_rng": cases.hidden_rng, "__name__": "__hidden_tests__"}
     done = RECORDED
     done.clear()
     ns.update({name: Proxy(sub, name) for name in names})
+    cases._HIDDEN_SEED.append(policy.GRADE_SEED if seed is None else int(seed))
     try:
         exec(compile(code, f"<hidden tests of Eq. ({label})>", "exec"), ns)
     except CheckFailed as exc:
@@ -273,12 +321,15 @@ def run_hidden(label: str, code: str, sub, names: dict, points: float) -> Family
     except Exception as exc:  # noqa: BLE001 - the instructor's test itself is broken
         return FamilyResult(cases.HIDDEN, False, 0.0, points,
                             f"the hidden tests raised {type(exc).__name__}: {exc}", 0, "error")
+    finally:
+        cases._HIDDEN_SEED.pop()
     n = sum(r.n_cases for r in done)
     done.clear()
     return FamilyResult(cases.HIDDEN, True, points, points, "the hidden tests pass", n)
 
 
-def _grade_label(label, sub, names, hidden, *, seed, n_cases, pts, hpts) -> CheckResult:
+def _grade_label(label, sub, names, hidden, *, seed, n_cases, pts, hpts,
+                 hidden_seed=None) -> CheckResult:
     fam = cases.families(label, seed, n_cases)
     res = evaluate(label, sub, names, family_cases=fam, points=pts[label], timeout=sub.timeout)
     if label in hidden:
@@ -287,7 +338,7 @@ def _grade_label(label, sub, names, hidden, *, seed, n_cases, pts, hpts) -> Chec
                                  "not run: an earlier case of this equation timed out", 0,
                                  "timeout")
         else:
-            extra = run_hidden(label, hidden[label], sub, names, hpts[label])
+            extra = run_hidden(label, hidden[label], sub, names, hpts[label], hidden_seed)
         res = _combine(label, res.name, res.families + [extra])
     errs = sub.errors_for(label)
     if errs and not res.passed:
@@ -304,7 +355,8 @@ def _unknown(label: str) -> CheckResult:
 
 
 def grade(submission, timeout: float = 120.0, *, seed: int | None = None,
-          n_cases: int = cases.N_CASES_GRADE, source=None, points=None) -> GradeReport:
+          n_cases: int = cases.N_CASES_GRADE, source=None, points=None, secret=None,
+          secret_file=None, isolation: str = "bwrap") -> GradeReport:
     """Grade a submitted notebook (its ``# Exercise: Eq. (LABEL)`` cells) or ``.py`` module (every
     registered function name), equation by equation.
 
@@ -315,20 +367,32 @@ def grade(submission, timeout: float = 120.0, *, seed: int | None = None,
     timeout : float, > 0
         Seconds allowed per call of a function, and per cell's top-level code.
     seed, n_cases :
-        The random cases: by default the grading seed (``HKRL_EDU_GRADE_SEED`` or
-        :data:`~hkrl_edu.grading.policy.GRADE_SEED`) and 5 draws per template.
+        The random cases without a secret: by default
+        :data:`~hkrl_edu.grading.policy.GRADE_SEED` (public) and 5 draws per template.
     source : path, optional
         The reference notebook, or the folder of them.  Its hidden tests run, and its exercises
         are the ones expected (an exercise whose first line a student changed is found by its
-        nbgrader grade_id or its ``def`` line, a deleted one is reported "not defined").
+        nbgrader grade_id or its ``def`` line, a deleted one is reported "not defined"); an
+        exercise cell for a label outside it is not graded and changes no maximum.
     points : dict, str or path, optional
         Points laid over :data:`~hkrl_edu.grading.policy.POINTS` for this run
         (:func:`~hkrl_edu.grading.policy.parse_points`).
+    secret, secret_file : str or bytes, or path, optional
+        The course secret (at least 16 characters), or a file holding it: every graded input
+        (random cases, edge cases, hidden tests) is drawn from it, and ``seed`` is ignored.  It
+        stays in this process and is never written into the report.
+    isolation : ``"bwrap"`` (default) or ``"guards"``
+        ``"bwrap"``: the student's process runs under bubblewrap, and grading refuses to start
+        where it cannot.  ``"guards"``: Python-level guards only (a student can undo them); the
+        report says so.
 
     Raises
     ------
     ValueError
-        If ``submission`` does not exist or is neither ``.ipynb`` nor ``.py``, or ``timeout <= 0``.
+        If ``submission`` does not exist or is neither ``.ipynb`` nor ``.py``, ``timeout <= 0``,
+        or the secret is too short or unreadable.
+    IsolationUnavailable
+        (a ``ValueError``) for ``isolation="bwrap"`` where bubblewrap is missing or cannot start.
     """
     sub_path = Path(submission)
     if not sub_path.is_file():
@@ -339,12 +403,23 @@ def grade(submission, timeout: float = 120.0, *, seed: int | None = None,
     timeout = float(timeout)
     if not np.isfinite(timeout) or timeout <= 0:
         raise ValueError(f"timeout must be a number of seconds > 0, got {timeout!r}")
-    seed = policy.grading_seed() if seed is None else int(seed)
+    if isolation not in ("bwrap", "guards"):
+        raise ValueError(f"isolation must be 'bwrap' or 'guards', got {isolation!r}")
+    key = policy.read_secret(secret, secret_file)
+    if key is not None:
+        seed, hidden_seed = policy.secret_seed(key, "cases"), policy.secret_seed(key, "hidden")
+    else:
+        seed = policy.grading_seed() if seed is None else int(seed)
+        hidden_seed = seed
     pts, hpts = policy.points_in_force(points)
     if source is not None:
         reference_files(source)
+    isolation = resolve_isolation(isolation)
     cells, labels, error, ref = _submission_cells(sub_path, source)
     hidden = hidden_tests(ref) if ref is not None else {}
+    expected = _expected_labels(ref) if ref is not None else None
+    extra = tuple(lab for lab in labels if expected is not None and lab not in expected)
+    labels = [lab for lab in labels if lab not in extra]
     known = [lab for lab in labels if lab in EQUATIONS]
     rows: dict[str, CheckResult] = {}
     if error:
@@ -354,13 +429,84 @@ def grade(submission, timeout: float = 120.0, *, seed: int | None = None,
                 "missing")])
     elif known:
         blocked = [Path(source).resolve()] if source is not None else []
-        with Submission(cells, timeout=timeout, blocked=blocked) as sub:
+        with Submission(cells, timeout=timeout, blocked=blocked, isolation=isolation) as sub:
             names = _names(known)
             for lab in known:
                 rows[lab] = _grade_label(lab, sub, names, hidden, seed=seed, n_cases=n_cases,
-                                         pts=pts, hpts=hpts)
+                                         pts=pts, hpts=hpts, hidden_seed=hidden_seed)
     results = [rows[lab] if lab in rows else _unknown(lab) for lab in labels]
     if not results and not error:
         error = "no exercise cells found (a code cell whose first line is '# Exercise: Eq. (LABEL)')"
-    return GradeReport(str(submission), results, error, seed, timeout,
-                       str(source) if source is not None else None)
+    from hkrl_edu.grading import similarity
+
+    ref_code: dict[str, str] = {}
+    if ref is not None:
+        for _, lab, src in notebooks.exercise_cells(_reference(ref)):
+            ref_code[lab] = ref_code.get(lab, "") + "\n" + src
+    flags = tuple(similarity.flags(cells, known, ref_code))
+    report = GradeReport(str(submission), results, error, None if key is not None else seed,
+                         timeout, str(source) if source is not None else None, isolation,
+                         policy.secret_fingerprint(key), flags, extra)
+    if key is not None:
+        _scrub(report, key, (seed, hidden_seed))
+    return report
+
+
+def check_arguments(submissions, *, timeout: float = 120.0, source=None, points=None) -> None:
+    """``ValueError`` on what would fail every submission alike (before a class is graded)."""
+    for sub in map(Path, submissions):
+        if not sub.is_file() or sub.suffix not in (".ipynb", ".py"):
+            raise ValueError(f"submission must be an existing .ipynb notebook or .py module, got "
+                             f"{str(sub)!r}")
+    timeout = float(timeout)
+    if not np.isfinite(timeout) or timeout <= 0:
+        raise ValueError(f"timeout must be a number of seconds > 0, got {timeout!r}")
+    if source is not None:
+        reference_files(source)
+    policy.points_in_force(points)
+
+
+def _expected_labels(ref: Path) -> list[str]:
+    return list(dict.fromkeys(lab for _, lab, _ in notebooks.exercise_cells(_reference(ref))))
+
+
+def _scrub(report: GradeReport, key: bytes, seeds) -> None:
+    """Replace any trace of the secret (its text, the seeds drawn from it) in the messages."""
+    words = [key.decode("utf-8", "replace"), *(str(s) for s in seeds)]
+
+    def clean(text: str) -> str:
+        for w in words:
+            if w and w in text:
+                text = text.replace(w, "<secret>")
+        return text
+
+    report.error = clean(report.error)
+    for r in report.results:
+        r.message = clean(r.message)
+        for f in r.families:
+            f.message = clean(f.message)
+
+
+def grade_safely(submission, labels=(), points=None, **kwargs) -> GradeReport:
+    """:func:`grade`, except that a failure of the grader itself on this one submission gives a
+    report of 0 points with the reason (the class run goes on).  ``labels``: the equations the
+    submission was expected to answer (for the maximum of that report).  Only a missing
+    bubblewrap still raises (it would fail every student alike); validate the other arguments
+    first (:func:`check_arguments`)."""
+    from hkrl_edu.grading._runner import IsolationUnavailable
+
+    try:
+        return grade(submission, points=points, **kwargs)
+    except IsolationUnavailable:
+        raise
+    except Exception as exc:  # noqa: BLE001 - anything else is this submission's alone
+        pts, hpts = policy.points_in_force(points)
+        msg = f"the grader failed on this submission ({type(exc).__name__}: {str(exc)[:300]})"
+        hid = kwargs.get("source") is not None
+        rows = [_combine(lab, EQUATIONS[lab].func.__name__, [FamilyResult(
+            "all", False, 0.0, pts[lab] + (hpts[lab] if hid else 0.0), msg, 0, "crashed")])
+            for lab in labels if lab in EQUATIONS]
+        return GradeReport(str(submission), rows, msg, kwargs.get("seed"),
+                           float(kwargs.get("timeout", 120.0)),
+                           str(kwargs["source"]) if hid else None,
+                           kwargs.get("isolation", "bwrap"))

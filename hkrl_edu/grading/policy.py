@@ -9,15 +9,21 @@ Points
     Override them for one run with ``--points`` or the environment variable ``HKRL_EDU_POINTS``
     (``"dC=6,dC.hidden=2"`` or a JSON file).
 
-Seeds
-    A student's ``check`` draws its cases with seed 0; grading (``hkrl-edu assignment grade``, and
-    ``nbgrader autograde``, which sets ``NBGRADER_EXECUTION=autograde``) with :data:`GRADE_SEED`, or
-    with the environment variable ``HKRL_EDU_GRADE_SEED``: set it to a private number so that no
-    student can compute the graded cases in advance.
+Seeds and the course secret
+    A student's ``check`` draws its cases with seed 0 (the visible practice cases), and the
+    reference notebooks' hidden tests with :data:`PRACTICE_SEED` (visible practice too: the
+    package is public).  ``hkrl-edu assignment grade --secret-file FILE`` (or ``--secret TEXT``,
+    ``grade(..., secret=...)``) draws every graded input, the random cases, the edge cases and the
+    hidden tests, from the course secret instead (:func:`read_secret`, :func:`secret_seed`), in the
+    grader's process: the student's process gets the inputs, never the secret, a seed or an
+    expected value.  The secret is never read from an environment variable (the student's code in
+    a notebook kernel could read it) and never written into a report.  Without a secret, grading
+    uses :data:`GRADE_SEED` (or ``--seed``), which any student can reproduce.
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 from pathlib import Path
@@ -29,27 +35,69 @@ POINTS: dict[str, float] = {label: 3.0 for label in PAPER_ORDER}
 #: Points of each equation's hidden tests (they run when the reference notebooks are given).
 HIDDEN_POINTS: dict[str, float] = {label: 1.0 for label in PAPER_ORDER}
 
-#: Seed of the graded cases (a student's own ``check`` uses seed 0).
+#: Seed of the graded cases without a course secret (a student's own ``check`` uses seed 0).
 GRADE_SEED = 2011
+#: Seed of the hidden tests outside grading (the reference notebooks run as practice).
+PRACTICE_SEED = 1600
+#: A course secret has at least this many characters.
+SECRET_MIN_CHARS = 16
 
 #: Seconds one check may spend on one family of cases (a student's ``check``; the grader's
 #: ``--timeout`` defaults to 120).
 CHECK_TIMEOUT = 20.0
 
 POINTS_ENV = "HKRL_EDU_POINTS"
-SEED_ENV = "HKRL_EDU_GRADE_SEED"
 SOURCE_ENV = "HKRL_EDU_SOURCE"
 
 
 def grading_seed() -> int:
-    """:data:`GRADE_SEED`, or ``HKRL_EDU_GRADE_SEED`` if set."""
-    text = os.environ.get(SEED_ENV, "").strip()
-    if not text:
-        return GRADE_SEED
-    try:
-        return int(text)
-    except ValueError:
-        raise ValueError(f"{SEED_ENV} must be a whole number, got {text!r}") from None
+    """:data:`GRADE_SEED` (no environment variable: a seed there is visible to student code)."""
+    return GRADE_SEED
+
+
+def read_secret(secret=None, secret_file=None) -> bytes | None:
+    """The course secret from ``secret`` (text or bytes) or ``secret_file`` (a file holding it;
+    surrounding whitespace is ignored), or ``None`` when neither is given.
+
+    Raises
+    ------
+    ValueError
+        If both are given, the file cannot be read, or the secret is shorter than
+        :data:`SECRET_MIN_CHARS` characters.
+    """
+    if secret is not None and secret_file is not None:
+        raise ValueError("give the course secret once: secret or secret_file, not both")
+    if secret_file is not None:
+        try:
+            data = Path(secret_file).read_bytes()
+        except OSError as exc:
+            raise ValueError(f"secret_file must be a readable file, got {str(secret_file)!r} "
+                             f"({exc.strerror})") from None
+        where = f"the secret file {str(secret_file)!r}"
+    elif secret is not None:
+        data = secret if isinstance(secret, bytes) else str(secret).encode("utf-8")
+        where = "the secret"
+    else:
+        return None
+    data = data.strip()
+    if len(data) < SECRET_MIN_CHARS:
+        raise ValueError(f"{where} must hold at least {SECRET_MIN_CHARS} characters (e.g. "
+                         "python -c 'import secrets; print(secrets.token_hex(16))'), got "
+                         f"{len(data)}")
+    return data
+
+
+def secret_seed(secret: bytes, purpose: str = "cases") -> int:
+    """A 64-bit seed derived from the secret (SHA-256), one per ``purpose``."""
+    digest = hashlib.sha256(b"hkrl-edu grading seed\0" + purpose.encode() + b"\0" + secret)
+    return int.from_bytes(digest.digest()[:8], "little")
+
+
+def secret_fingerprint(secret: bytes | None) -> str | None:
+    """A short fingerprint of the secret for reports (which secret graded this), not the secret."""
+    if secret is None:
+        return None
+    return hashlib.sha256(b"hkrl-edu fingerprint\0" + secret).hexdigest()[:12]
 
 
 def autograding() -> bool:
