@@ -51,21 +51,27 @@ def refdir(tmp_path):
     return d
 
 
-def test_make_stubs_solutions_and_drops_the_show_and_hidden_cells(refdir, tmp_path, capsys):
+def test_make_stubs_solutions_and_empties_the_show_and_hidden_cells(refdir, tmp_path, capsys):
     out = tmp_path / "student"
     assert make_assignment(refdir, out) == [out / "03_pendulum.ipynb"]
     assert "2 exercises, 2 solution regions stubbed, 4 hidden regions removed" in capsys.readouterr().out
     nb = nbformat.read(out / "03_pendulum.ipynb", as_version=4)
     nbformat.validate(nb)
     text = (out / "03_pendulum.ipynb").read_text()
-    assert "BEGIN SOLUTION" not in text and "HIDDEN" not in text and "show(" not in text.replace(
-        "from hkrl_edu.equations import show", "")
+    assert "BEGIN SOLUTION" not in text and "HIDDEN" not in text
+    code = "\n".join(c.source for c in nb.cells if c.cell_type == "code")
+    assert "show" not in code and "hidden_rng" not in code and "check_cases" not in code
     for _, label, src in exercise_cells(nb):
         name = EQUATIONS[label].func.__name__
         assert f"def {name}(" in src and "    raise NotImplementedError()" in src
         assert "return" not in src
     ref = nbformat.read(refdir / "03_pendulum.ipynb", as_version=4)
-    assert len(nb.cells) == len(ref.cells) - 4
+    # the autograded show and hidden-test cells stay, empty, with their metadata: nbgrader
+    # autograde fills them again, so that a student's hidden points count under nbgrader too
+    assert len(nb.cells) == len(ref.cells)
+    emptied = [c.metadata["nbgrader"]["grade_id"] for c in nb.cells
+               if c.cell_type == "code" and not c.source.strip()]
+    assert emptied == ["show_11", "hidden_11", "show_12", "hidden_12"]
     assert any(c.source == 'check("11", td_error_euler)' for c in nb.cells)
     for cell in nb.cells:
         if cell.cell_type == "code":

@@ -10,7 +10,10 @@ The package, one module per concern:
     cases); a check that earns nothing raises :class:`CheckFailed`.
 ``cases``, ``cases_rl``, ``cases_hk``
     The seeded inputs of every equation, by family, and the tolerance of each
-    (:data:`~hkrl_edu.grading.cases.TOLERANCES`).
+    (:data:`~hkrl_edu.grading.cases.TOLERANCES`); :func:`hidden_rng`, the generator of the hidden
+    tests (the course secret's while grading, a public practice seed elsewhere).
+``similarity``
+    Flags for the teacher: a function equal to the reference up to names and layout.
 ``mistakes``, ``compare``
     Known mistakes and their hints; the comparison and its messages.
 ``notebooks``
@@ -20,14 +23,14 @@ The package, one module per concern:
     :func:`grade` (one submission, with the hidden tests of ``source``) and a class at once (a
     gradebook CSV and a messages file); the CLI handlers.
 ``policy``
-    :data:`POINTS`, :data:`HIDDEN_POINTS`, the grading seed.
+    :data:`POINTS`, :data:`HIDDEN_POINTS`, the grading seed and the course secret.
 ``_runner``, ``_sandbox``
     The sandbox: the student's process and the grader's side of its pipes.
 
 ``docs/teaching.md`` is the instructor's guide.
 """
 
-from hkrl_edu.grading.cases import TOLERANCES, Case
+from hkrl_edu.grading.cases import TOLERANCES, Case, hidden_rng
 from hkrl_edu.grading.check import CheckFailed, CheckResult, FamilyResult, check, check_cases
 from hkrl_edu.grading.grade import GradeReport, grade
 from hkrl_edu.grading.gradebook import cli_grade, cli_make, write_gradebook, write_messages
@@ -50,6 +53,7 @@ __all__ = [
     "cli_make",
     "exercise_cells",
     "grade",
+    "hidden_rng",
     "make_assignment",
     "parse_points",
     "student_source",

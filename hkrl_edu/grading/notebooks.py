@@ -2,8 +2,9 @@ r"""Reference notebooks -> student notebooks, and the nbgrader metadata of the r
 
 The convention, in each equation's section of a reference notebook (``docs/teaching.md``):
 
-* a code cell ``show("LABEL")`` inside a hidden-tests region: the package's code, shown in the
-  reference notebook and removed from the student's, which keeps the formula (in the markdown);
+* a code cell ``from hkrl_edu.equations import show`` / ``show("LABEL")`` inside a hidden-tests
+  region: the package's code, shown in the reference notebook and removed from the student's,
+  which keeps the formula (in the markdown) and imports no ``show``;
 * the exercise cell, first line ``# Exercise: Eq. (LABEL)``, defining the registered function (and,
   for Eq. (2), ``ngnet_basis``) with its body between ``### BEGIN SOLUTION`` / ``### END SOLUTION``;
 * the check cell ``check("LABEL", NAME)``;
@@ -31,7 +32,7 @@ HIDDEN_BEGIN = "### BEGIN HIDDEN TESTS"
 HIDDEN_END = "### END HIDDEN TESTS"
 
 EXERCISE_RE = re.compile(r"^\s*#\s*Exercise:\s*Eq\.\s*\(\s*([^)\s]+)\s*\)")
-SHOW_RE = re.compile(r'^show\("([^"]+)"\)$')
+SHOW_RE = re.compile(r'^(?:from hkrl_edu\.equations import show\s*\n\s*)?show\("([^"]+)"\)$')
 CHECK_RE = re.compile(r'^check\("([^"]+)",\s*(\w+)\)$')
 
 
@@ -256,7 +257,10 @@ def _student_notebook(nb, where: str):
                                         where=f"{where}, cell {i}")
         if n_hidden and not cell["source"].strip():
             counts["dropped"] += 1  # a cell that was only hidden code (show, hidden tests)
-            continue
+            if not cell.get("metadata", {}).get("nbgrader", {}).get("grade"):
+                continue
+            # an autograded test cell stays, empty, as nbgrader's generate_assignment keeps it:
+            # nbgrader autograde fills it again from the source, so its points are not lost
         if cell.get("cell_type") == "code":
             cell["outputs"] = []
             cell["execution_count"] = None
@@ -294,7 +298,9 @@ def make_assignment(source_dir, out_dir, *, verbose: bool = True) -> list[Path]:
     Solution regions become ``raise NotImplementedError()`` stubs (the ``def`` line and docstring
     stay, so the signature is the reference's); hidden-test regions are removed, and a cell that
     held only hidden code (the ``show`` cells with the package's code, the hidden tests) is
-    dropped; outputs and execution counts are cleared.  Running it twice gives byte-identical
+    emptied: kept, with its nbgrader metadata, when it is an autograded test cell (nbgrader
+    autograde fills it again, so that its points count), dropped otherwise; outputs and execution
+    counts are cleared.  Running it twice gives byte-identical
     files, and running it on student notebooks changes nothing.
 
     Raises
