@@ -326,6 +326,55 @@ THETA_LIMIT = 5 * np.pi
 PENALTY_DURATION = 1.0
 
 
+def swing_up_rule(theta, wrapped, steps, over, penalty_left, *, trial_steps: int,
+                  penalty_steps: int, theta_limit: float = THETA_LIMIT):
+    """The swing-up task's rule after a step, for a row of pendulums (arrays ``(n,)``).
+
+    :class:`PendulumSwingUp` (one row) and :class:`~hkrl_edu.pendulum_batch.PendulumSwingUpBatch`
+    (``n`` rows) both end their steps with it, so the two cannot disagree.
+
+    Parameters
+    ----------
+    theta, wrapped : ndarray (n,)
+        The unwrapped angle after the step and ``wrap(theta)``.
+    steps : ndarray (n,) int
+        Control steps taken in the trial, this one included.
+    over, penalty_left : ndarray (n,) bool and int
+        Whether the row has over-rotated in this trial, and its penalty steps still to come;
+        updated in place.
+    trial_steps, penalty_steps : int
+        The trial's and the penalty's lengths in steps.
+    theta_limit : float
+        Over-rotation threshold on the unwrapped angle (rad).
+
+    Returns
+    -------
+    reward, penalised, up, terminated, truncated : ndarrays (n,)
+        ``cos(theta)`` or -1 in the penalty; whether the reward was the penalty; whether the step
+        counts towards ``t_up``; whether the penalty's last step ended the trial; whether the
+        trial reached ``trial_steps`` without over-rotation.
+    """
+    # over-rotation on the unwrapped angle; the detecting step starts the penalty
+    newly = np.abs(theta) > theta_limit
+    newly &= ~over
+    over |= newly
+    penalty_left += newly * penalty_steps
+    penalised = over.copy()
+    # r = cos(theta), or -1 during the penalty
+    reward = np.cos(theta)
+    reward[penalised] = -1.0
+    # t_up counts |wrap(theta)| < pi/4 before any over-rotation
+    up = np.abs(wrapped) < UP_ANGLE
+    up &= ~over
+    # the penalty's last step ends the trial; without over-rotation it ends at trial_steps
+    counting = penalty_left > 0
+    counting &= penalised
+    penalty_left -= counting
+    terminated = counting & (penalty_left == 0)
+    truncated = (steps == trial_steps) & ~over
+    return reward, penalised, up, terminated, truncated
+
+
 class PendulumSwingUp(EnvBase):
     """Doya's (2000) pendulum swing-up with limited torque, as in the paper's Section 4.1.
 
@@ -418,8 +467,8 @@ class PendulumSwingUp(EnvBase):
         self._y = np.array([[np.pi], [0.0]])  # (2, 1): theta, omega, as the integrator takes them
         self._steps = -1  # control steps in the trial; -1 before the first reset
         self._steps_up = 0  # steps with |wrap(theta)| < pi/4 before any over-rotation
-        self._over = False  # over-rotated in this trial
-        self._penalty_left = 0  # penalty steps still to come
+        self._over = np.zeros(1, dtype=bool)  # over-rotated in this trial (one row)
+        self._penalty_left = np.zeros(1, dtype=np.int64)  # penalty steps still to come
         self._last_u = 0.0
         self._picture = None  # the render.PendulumPicture of render(), made on first use
         if gym is None:
@@ -448,7 +497,7 @@ class PendulumSwingUp(EnvBase):
 
     @property
     def over_rotated(self) -> bool:
-        return self._over
+        return bool(self._over[0])
 
     def _obs(self) -> np.ndarray:
         o = np.array([wrap_angle(self._y[0])[0], self._y[1, 0]], dtype=np.float32)
@@ -456,8 +505,9 @@ class PendulumSwingUp(EnvBase):
         return np.clip(o, self.observation_space.low, self.observation_space.high)
 
     def _info(self) -> dict:
-        return {"t_up": float(self.t_up), "over_rotated": self._over,
-                "in_penalty": self._over and self._penalty_left > 0, "time": float(self.time)}
+        over = bool(self._over[0])
+        return {"t_up": float(self.t_up), "over_rotated": over,
+                "in_penalty": over and bool(self._penalty_left[0] > 0), "time": float(self.time)}
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         if gym is not None:
@@ -469,7 +519,8 @@ class PendulumSwingUp(EnvBase):
         else:
             # start: theta uniform in [-pi, pi], omega = 0
             self._y[:, 0] = self.np_random.uniform(-np.pi, np.pi), 0.0
-        self._steps, self._steps_up, self._over, self._penalty_left = 0, 0, False, 0
+        self._steps, self._steps_up = 0, 0
+        self._over[:], self._penalty_left[:] = False, 0
         self._last_u = 0.0
         return self._obs(), self._info()
 
@@ -484,21 +535,11 @@ class PendulumSwingUp(EnvBase):
         integrate(self._y, np.array([u * self.params.u_max]), self.dt, self.params)
         self._steps += 1
         theta = self._y[0]  # shape (1,): the same array operations as a batch row
-        # over-rotation on the unwrapped angle; the detecting step starts the penalty
-        if not self._over and abs(theta[0]) > THETA_LIMIT:
-            self._over, self._penalty_left = True, self._penalty_steps
-        # r = cos(theta), or -1 during the penalty
-        reward = -1.0 if self._over else float(np.cos(theta)[0])
-        # t_up counts |wrap(theta)| < pi/4 before any over-rotation
-        if not self._over and abs(wrap_angle(theta)[0]) < UP_ANGLE:
-            self._steps_up += 1
-        terminated = truncated = False
-        if self._over and self._penalty_left > 0:
-            self._penalty_left -= 1
-            terminated = self._penalty_left == 0  # the penalty's last step ends the trial
-        elif not self._over:
-            truncated = self._steps == self._trial_steps
-        return self._obs(), reward, terminated, truncated, self._info()
+        reward, _, up, terminated, truncated = swing_up_rule(
+            theta, wrap_angle(theta), np.array([self._steps]), self._over, self._penalty_left,
+            trial_steps=self._trial_steps, penalty_steps=self._penalty_steps)
+        self._steps_up += int(up[0])
+        return self._obs(), float(reward[0]), bool(terminated[0]), bool(truncated[0]), self._info()
 
     def render(self):
         if self.render_mode is None:

@@ -22,6 +22,7 @@ from hkrl_edu.pendulum import (
     UP_ANGLE,
     PendulumParams,
     _check_params,
+    swing_up_rule,
 )
 
 __all__ = ["PendulumSwingUpBatch"]
@@ -50,6 +51,9 @@ class PendulumSwingUpBatch:
         Length in s of the penalty after an over-rotation, a whole number of steps (1 s = 50 steps).
     theta_limit : float
         Over-rotation threshold on the unwrapped angle, > 0 (5 pi).
+    starts : sequence of n numpy Generators, optional
+        Row ``i``'s start angles, drawn by :meth:`reset` when it is given no ``rngs`` (the
+        experiments' loop resets rows as their trials end, with ``reset(rows=done)``).
 
     Attributes
     ----------
@@ -92,8 +96,12 @@ class PendulumSwingUpBatch:
 
     def __init__(self, n: int, params: PendulumParams = _DEFAULT_PARAMS, dt: float = 0.02,
                  trial_duration: float = 20.0, penalty_duration: float = PENALTY_DURATION,
-                 theta_limit: float = THETA_LIMIT):
+                 theta_limit: float = THETA_LIMIT, starts=None):
         self.n = check_int("n", n, lo=1)
+        if starts is not None and (len(starts) != self.n or not all(
+                isinstance(g, np.random.Generator) for g in starts)):
+            raise ValueError(f"starts must be {self.n} numpy Generators (one per row), got {starts!r}")
+        self.starts = None if starts is None else list(starts)
         self.params = _check_params(params)
         self.dt = check_positive("dt", dt)
         self.trial_duration = check_positive("trial_duration", trial_duration)
@@ -135,7 +143,7 @@ class PendulumSwingUpBatch:
         """The observation of every row, (n, 2) float64: ``[wrap(theta) in [-pi, pi), omega]``."""
         return np.stack([wrap_angle(self._y[0]), self._y[1]], axis=1)
 
-    def reset(self, rngs, rows=None, *, state=None) -> np.ndarray:
+    def reset(self, rngs=None, rows=None, *, state=None) -> np.ndarray:
         """Start a new trial in the given rows; return the observation of **all** rows, (n, 2).
 
         Parameters
@@ -143,7 +151,8 @@ class PendulumSwingUpBatch:
         rngs : sequence of numpy.random.Generator, length n, or one Generator, or None
             Row ``i`` draws its start angle ``rngs[i].uniform(-pi, pi)`` (one generator per row, so
             a row's trials do not depend on the batch composition).  A single Generator is used
-            for the reset rows in increasing row order.  May be None when ``state`` is given.
+            for the reset rows in increasing row order.  None: the ``starts`` given at
+            construction (or, with ``state``, none needed).
         rows : None, boolean mask (n,) or index array
             The rows to reset; None resets all (:func:`~hkrl_edu._numerics.row_mask`).
         state : array_like (len(rows), 2), optional
@@ -156,6 +165,7 @@ class PendulumSwingUpBatch:
                 raise ValueError(f"state must have shape ({idx.size}, 2), got {np.shape(state)}")
             self._y[:, idx] = np.broadcast_to(s, (idx.size, 2)).T
         else:
+            rngs = self.starts if rngs is None else rngs
             if isinstance(rngs, np.random.Generator):
                 theta0 = rngs.uniform(-np.pi, np.pi, size=idx.size)
             else:
@@ -207,30 +217,19 @@ class PendulumSwingUpBatch:
         integrate(self._y, torque, self.dt, self.params)
         self.steps += 1
         theta, omega = self._y
-        over = self.over_rotated
-        # over-rotation on the unwrapped angle; the detecting step starts the penalty
-        newly = np.abs(theta) > self.theta_limit
-        newly &= ~over
-        over |= newly
-        pen = self.penalty_left
-        pen += newly * self.penalty_steps
-        penalised = over.copy()
-        # r = cos(theta), or -1 during the penalty
-        reward = np.cos(theta)
-        reward[penalised] = -1.0
         obs = self._obs
         wrapped = obs[:, 0]
         np.add(theta, np.pi, out=wrapped)
         np.mod(wrapped, 2.0 * np.pi, out=wrapped)
         wrapped -= np.pi  # wrap(theta) in [-pi, pi)
         obs[:, 1] = omega
-        # t_up counts |wrap(theta)| < pi/4 before any over-rotation
-        self.steps_up += (np.abs(wrapped) < UP_ANGLE) & ~over
-        active = pen > 0
-        active &= penalised
-        pen -= active
-        done = active & (pen == 0)
-        done |= (self.steps == self.trial_steps) & ~over
+        reward, penalised, up, terminated, truncated = swing_up_rule(
+            theta, wrapped, self.steps, self.over_rotated, self.penalty_left,
+            trial_steps=self.trial_steps, penalty_steps=self.penalty_steps,
+            theta_limit=self.theta_limit)
+        self.steps_up += up
+        done = terminated | truncated
+        over, pen = self.over_rotated, self.penalty_left
         info = {
             "t_up": self.steps_up * self.dt,
             "over_rotated": over.copy(),

@@ -16,7 +16,7 @@ import numpy as np
 from hkrl_edu.experiments.runner import atomic_write
 
 __all__ = ["slice_row", "stack_rows", "write_row_checkpoint", "read_row_checkpoints",
-           "restore_rows", "save_rows", "checkpoint_rows"]
+           "restore_rows", "save_rows", "checkpoint_rows", "TrialRows", "Checkpoints"]
 
 
 def slice_row(tree, i: int):
@@ -131,3 +131,59 @@ def checkpoint_rows(path) -> dict:
     index = int(path.stem.rsplit("_", 1)[1])
     return {index: {"trial": ck.get("trial", len(values)), "values": values,
                     "learner": ck.get("learner"), "counts": ck.get("counts")}}
+
+
+# ==============================================================================================
+# the loop's callbacks: CSV rows and checkpoints hang on hkrl_edu.loop.run from outside
+# ==============================================================================================
+class TrialRows:
+    """Callback: one CSV line ``controller,index,trial,value`` per trial ended within the budget.
+
+    ``key`` names the trial's measure in the env's info (``"t_up"``, ``"mean_speed"``), ``fmt`` its
+    format; ``lines[i]`` collects row ``i``'s lines (its finished trials, for the checkpoints).
+    """
+
+    def __init__(self, csv, lines: list, controller: str, index: list, key: str, fmt: str):
+        self.csv, self.lines, self.controller, self.index = csv, lines, controller, index
+        self.key, self.fmt = key, fmt
+
+    def __call__(self, state) -> None:
+        for i in np.flatnonzero(state.done & state.counted):
+            value = format(state.info[self.key][i], self.fmt)
+            line = f"{self.controller},{self.index[i]},{state.trial[i]},{value}"
+            self.csv.write(line)
+            self.lines[i].append(line)
+
+
+class Checkpoints:
+    """Callback: the job's checkpoint every ``every`` trial ends (``unit="trials"``) or control
+    steps (``unit="steps"``), and when every row has finished its budget.
+
+    ``save()`` flushes the CSV part and writes every row's learner state with ``fields(i)`` (what
+    the job keeps beside the learner). ``stop_after`` (tests) interrupts the job with
+    ``KeyboardInterrupt`` right after the first checkpoint at or past that many trials or steps.
+    """
+
+    def __init__(self, path: Path, csv, learner, index: list, fields, *, every: int, unit: str,
+                 budget: int, stop_after: int | None = None):
+        if unit not in ("trials", "steps"):
+            raise ValueError(f"unit must be 'trials' or 'steps', got {unit!r}")
+        self.path, self.csv, self.learner, self.index, self.fields = path, csv, learner, index, fields
+        self.every, self.unit, self.budget, self.stop_after = every, unit, budget, stop_after
+        self.count = 0
+
+    def save(self) -> None:
+        self.csv.flush()
+        save_rows(self.path, self.learner, self.index, self.fields)
+
+    def __call__(self, state) -> None:
+        if self.unit == "steps":
+            self.count += 1
+        elif state.done.any():
+            self.count += 1
+        else:
+            return
+        if self.count % self.every == 0 or np.all(state.trial >= self.budget):
+            self.save()
+            if self.stop_after is not None and self.count >= self.stop_after:
+                raise KeyboardInterrupt(f"stopped after {self.count} {self.unit} (test)")

@@ -14,7 +14,12 @@ import numpy as np
 from hkrl_edu._streams import row_seed
 from hkrl_edu.actor_critic import ActorCriticParams
 from hkrl_edu.agents import CONTROLLERS, Learner, PendulumSensors
-from hkrl_edu.experiments.checkpoints import read_row_checkpoints, restore_rows, save_rows
+from hkrl_edu.experiments.checkpoints import (
+    Checkpoints,
+    TrialRows,
+    read_row_checkpoints,
+    restore_rows,
+)
 from hkrl_edu.experiments.runner import (
     Scaled,
     _check_controllers,
@@ -35,6 +40,7 @@ from hkrl_edu.experiments.runner import (
 )
 from hkrl_edu.experiments.stats import t_interval
 from hkrl_edu.hk_controller import HomeokineticParams
+from hkrl_edu.loop import first_command, run
 from hkrl_edu.ngnet import Grid
 
 __all__ = ["SCALES", "PendulumConfig", "pendulum_job", "run_pendulum", "summarise_pendulum",
@@ -122,6 +128,19 @@ class PendulumConfig(Scaled):
         return Learner(controller, grid, PendulumSensors(self.hk_omega_scale), batch, ac=ac,
                        tau_n=self.tau_n, hk=hk, seeds=seeds)
 
+    def batch_env(self, start: int, size: int):
+        """Experiments ``start .. start + size - 1`` as one batched env; experiment e's start
+        angles come from SeedSequence(seed, spawn_key=(e,)), the same for both controllers, so rl
+        and hk see the same sequence of initial states (a paired comparison)."""
+        from hkrl_edu.pendulum_batch import PendulumSwingUpBatch
+
+        starts = [np.random.default_rng(np.random.SeedSequence(self.seed, spawn_key=(start + i,)))
+                  for i in range(size)]
+        return PendulumSwingUpBatch(size, self.params(), dt=self.dt,
+                                    trial_duration=self.trial_duration,
+                                    penalty_duration=self.penalty_duration,
+                                    theta_limit=self.theta_limit, starts=starts)
+
     def jobs(self):
         """(controller, first experiment, batch size) for every job."""
         return [(c, start, size) for c in self.controllers
@@ -130,13 +149,6 @@ class PendulumConfig(Scaled):
 
 
 PENDULUM_HEADER = "controller,experiment,trial,t_up"
-
-
-def _pendulum_resets(cfg: PendulumConfig, start: int, size: int) -> list:
-    # experiment e's start angles: SeedSequence(seed, spawn_key=(e,)); the same for both
-    # controllers, so rl and hk see the same sequence of initial states (a paired comparison)
-    return [np.random.default_rng(np.random.SeedSequence(cfg.seed, spawn_key=(start + i,)))
-            for i in range(size)]
 
 
 _PENDULUM_ENV_ROW = ("steps", "steps_up", "over_rotated", "penalty_left")
@@ -164,61 +176,37 @@ def pendulum_job(cfg: PendulumConfig, controller: str, start: int, size: int, ou
     ``stop_after_steps`` interrupts the job (``KeyboardInterrupt``) after that many control steps,
     right after a checkpoint; the tests use it to stand in for a killed run.
     """
-    from hkrl_edu.pendulum_batch import PendulumSwingUpBatch
-
     part_path, ckpt_path = _job_part(out, controller, start, size)
     cid = CONTROLLERS.index(controller)
     index = list(range(start, start + size))
-    env = PendulumSwingUpBatch(size, cfg.params(), dt=cfg.dt, trial_duration=cfg.trial_duration,
-                               penalty_duration=cfg.penalty_duration, theta_limit=cfg.theta_limit)
+    env = cfg.batch_env(start, size)
     learner = cfg.learner(controller, size, seeds=[row_seed(cfg.seed, e, cid) for e in index])
-    resets = _pendulum_resets(cfg, start, size)
     # a fresh start for every row; rows with a checkpoint then take their saved state
-    trial = np.zeros(size, dtype=int)
+    trial = np.zeros(size, dtype=np.int64)
     progress = np.zeros(size, dtype=np.int64)  # each row's control steps so far
-    obs = env.reset(resets)
-    learner.start_trial()
-    u = learner.step(obs, np.zeros(size), learn=False, learn_probe=False)
+    u = first_command(env, learner)
 
     def restore(i, row):
         _set_pendulum_env_row(env, i, row["env"])
-        _set_rng_state(resets[i], row["reset_rng"])
+        _set_rng_state(env.starts[i], row["reset_rng"])
         trial[i], u[i], progress[i] = row["trial"], row["u"], row["progress"]
 
     saved = read_row_checkpoints(Path(out) / "parts", controller) if resume else {}
     lines = restore_rows(learner, saved, index, restore)
     csv = _restart_part(part_path, PENDULUM_HEADER, [ln for rl in lines for ln in rl])
-    if np.all(trial >= cfg.trials):
-        csv.close()
-        return str(part_path)
-
-    def checkpoint():
-        csv.flush()
-        save_rows(ckpt_path, learner, index, lambda i: {
-            "progress": int(progress[i]), "trial": int(trial[i]), "u": u[i].copy(),
-            "env": _pendulum_env_rows(env, i), "reset_rng": _rng_state(resets[i])})
-
-    steps = 0
     try:
-        while np.any(trial < cfg.trials):
-            _check_stop()
-            obs, r, done, info = env.step(u)
-            steps += 1
-            progress += 1
-            fin = done & (trial < cfg.trials)
-            for i in np.flatnonzero(fin):
-                line = f"{controller},{start + i},{trial[i] + 1},{info['t_up'][i]:.2f}"
-                csv.write(line)
-                lines[i].append(line)
-            trial[fin] += 1
-            obs_new = env.reset(resets, rows=done) if done.any() else None
-            u = learner.step(obs, r, learn=True, learn_probe=~info["penalised"],
-                             new_trial=done, obs_new=obs_new)
-            if steps % cfg.checkpoint_steps == 0:
-                checkpoint()
-                if stop_after_steps is not None and steps >= stop_after_steps:
-                    raise KeyboardInterrupt(f"stopped after {steps} steps (test)")
-        checkpoint()
+        checkpoints = Checkpoints(ckpt_path, csv, learner, index, lambda i: {
+            "progress": int(progress[i]), "trial": int(trial[i]), "u": u[i].copy(),
+            "env": _pendulum_env_rows(env, i), "reset_rng": _rng_state(env.starts[i])},
+            every=cfg.checkpoint_steps, unit="steps", budget=cfg.trials,
+            stop_after=stop_after_steps)
+
+        def keep(state):  # what the checkpoints read: each row's steps, trials, next command
+            progress[:] += 1
+            trial[:], u[:] = state.trial, state.u
+
+        run(env, learner, cfg.trials, u=u, trial=trial, check=_check_stop, callbacks=[
+            TrialRows(csv, lines, controller, index, "t_up", ".2f"), keep, checkpoints])
     finally:
         csv.close()
     return str(part_path)

@@ -15,7 +15,12 @@ import numpy as np
 from hkrl_edu._streams import row_seed
 from hkrl_edu.actor_critic import ActorCriticParams
 from hkrl_edu.agents import CONTROLLERS, Learner
-from hkrl_edu.experiments.checkpoints import read_row_checkpoints, restore_rows, save_rows
+from hkrl_edu.experiments.checkpoints import (
+    Checkpoints,
+    TrialRows,
+    read_row_checkpoints,
+    restore_rows,
+)
 from hkrl_edu.experiments.runner import (
     Scaled,
     _check_controllers,
@@ -34,8 +39,8 @@ from hkrl_edu.experiments.runner import (
     run_jobs,
 )
 from hkrl_edu.experiments.stats import fig4_test, occupancy_entropy, t_interval
-from hkrl_edu.experiments.trial import run_trial
 from hkrl_edu.hk_controller import HomeokineticParams
+from hkrl_edu.loop import first_command, run
 from hkrl_edu.ngnet import Grid
 
 __all__ = ["SCALES", "HexapodConfig", "hexapod_job", "run_hexapod", "summarise_hexapod", "trial_seed",
@@ -128,6 +133,14 @@ class HexapodConfig(Scaled):
                           trial_duration=self.trial_duration, no_restart=self.no_restart,
                           knee_c=self.knee_c)
 
+    def batch_env(self, runs: list):
+        """The runs ``runs`` as one batched env: one HexapodEnv each, trial k of run r starting
+        from ``trial_seed(seed, r, k)``."""
+        from hkrl_edu.hexapod_batch import HexapodBatch
+
+        return HexapodBatch([self.env() for _ in runs],
+                            lambda i, k: trial_seed(self.seed, runs[i], k))
+
     def jobs(self):
         """(controller, first run, batch size) for every job, in the order they are started.
 
@@ -176,6 +189,9 @@ def hexapod_job(cfg: HexapodConfig, controller: str, start: int, size: int, out:
     boundaries, hold each run's learner row and occupancy counts separately (its finished trials
     are its lines in the CSV part), so a run may resume with another ``batch_size``. With
     ``no_restart`` the robot is never reset, so a resume cannot be exact and is refused.
+
+    ``stop_after_trials`` interrupts the job (``KeyboardInterrupt``) right after the checkpoint
+    at or past that many trials (the tests' stand-in for a killed run).
     """
     part_path, ckpt_path = _job_part(out, controller, start, size)
     cid = CONTROLLERS.index(controller)
@@ -185,91 +201,55 @@ def hexapod_job(cfg: HexapodConfig, controller: str, start: int, size: int, out:
     if saved and cfg.no_restart and any(r in saved for r in runs):
         raise ValueError("--resume is not possible with --no-restart (the robot's state "
                          "between trials is not checkpointed); start again with --force")
-    job = _HexapodJob(cfg, controller, runs, learner)
+    env = cfg.batch_env(runs)
+    counts = np.zeros((size, 12, learner.ac.grid.size), dtype=np.int64)
+    trial = np.zeros(size, dtype=np.int64)  # each run's finished trials
     try:
-        job.start(saved)
-        csv = _restart_part(part_path, HEXAPOD_HEADER, [ln for rl in job.lines for ln in rl])
+        u = first_command(env, learner)
+
+        def restore(i, row):
+            trial[i], u[i], counts[i] = row["trial"], row["u"], row["counts"]
+            if trial[i] < cfg.trials:  # the trial to continue: u was chosen on its start
+                env.next_trial[i] = trial[i]
+                env.reset(rows=[i])
+
+        lines = restore_rows(learner, saved, runs, restore)
+        csv = _restart_part(part_path, HEXAPOD_HEADER, [ln for rl in lines for ln in rl])
         try:
-            done_here = 0
-            while np.any(job.trial < cfg.trials):
-                _check_stop()
-                job.run_trial(csv)
-                done_here += 1
-                if done_here % cfg.checkpoint_trials == 0 or np.all(job.trial >= cfg.trials):
-                    csv.flush()
-                    job.checkpoint(ckpt_path)
-                    if stop_after_trials is not None and done_here >= stop_after_trials:
-                        raise KeyboardInterrupt(f"stopped after {done_here} trials (test)")
+            # at a trial boundary the learner has already chosen each new trial's first command u
+            checkpoints = Checkpoints(ckpt_path, csv, learner, runs, lambda i: {
+                "progress": int(trial[i]), "trial": int(trial[i]), "u": u[i].copy(),
+                "counts": counts[i].copy()}, every=cfg.checkpoint_trials, unit="trials",
+                budget=cfg.trials, stop_after=stop_after_trials)
+
+            def keep(state):  # what the checkpoints read: each run's trials and next command
+                trial[:], u[:] = state.trial, state.u
+
+            run(env, learner, cfg.trials, u=u, trial=trial, check=_check_stop, callbacks=[
+                Occupancy(learner, counts), TrialRows(csv, lines, controller, runs, "mean_speed",
+                                                      ".6f"), keep, checkpoints])
         finally:
             csv.close()
     finally:
-        job.close()
+        env.close()
     for i, r in enumerate(runs):
-        np.save(Path(out) / "parts" / f"{controller}_{r}.occupancy.npy", job.counts[i])
+        np.save(Path(out) / "parts" / f"{controller}_{r}.occupancy.npy", counts[i])
     return str(part_path)
 
 
-class _HexapodJob:
-    """The state of one batched hexapod job: envs (one client per run), learner, counters."""
+class Occupancy:
+    """Callback: the visits of each axis's (theta, omega) grid cells, per run, within the budget."""
 
-    def __init__(self, cfg: HexapodConfig, controller: str, runs: list, learner: Learner):
-        self.cfg, self.controller, self.runs, self.learner = cfg, controller, runs, learner
-        size = len(runs)
+    def __init__(self, learner: Learner, counts: np.ndarray):
+        self.learner, self.counts = learner, counts
         self.grid = learner.ac.grid
         self.cells = _occupancy_cells(self.grid)
-        self.counts = np.zeros((size, 12, self.grid.size), dtype=np.int64)
-        self.trial = np.zeros(size, dtype=int)  # each run's finished trials
-        self.envs = []
+        self.axes = np.arange(counts.shape[1])
 
-    def start(self, saved: dict) -> None:
-        """Every run's first trial, then the saved state of the runs that have one."""
-        cfg, runs, size = self.cfg, self.runs, len(self.runs)
-        self.envs = [cfg.env() for _ in runs]
-        obs = np.stack([env.reset(seed=trial_seed(cfg.seed, r, 0))[0].astype(float)
-                        for env, r in zip(self.envs, runs)])
-        self.learner.start_trial()
-        self.u = self.learner.step(obs, np.zeros(size), learn=False, learn_probe=False)
-
-        def restore(i, row):
-            self.trial[i], self.u[i], self.counts[i] = row["trial"], row["u"], row["counts"]
-            if self.trial[i] < cfg.trials:  # the trial to continue: u was chosen on its start
-                self.envs[i].reset(seed=trial_seed(cfg.seed, runs[i], int(self.trial[i])))
-
-        self.lines = restore_rows(self.learner, saved, runs, restore)
-
-    def run_trial(self, csv) -> None:
-        """One trial of every run, then the next trial's start (:func:`~.trial.run_trial`).
-
-        The learner learns from every transition, the last one included, and chooses the first
-        command of the next trial on its first observation (no update spans two trials).
-        """
-        cfg, idx12 = self.cfg, np.arange(12)
-
-        def count(obs):  # the occupancy of the (theta, omega) cells, per axis
-            x = self.learner.sensors.net_input(obs)
-            for i in np.flatnonzero(self.trial < cfg.trials):
-                self.counts[i, idx12, _occupancy_index(x[i], self.grid, self.cells)] += 1
-
-        res = run_trial(self.envs, self.learner, u=self.u, on_step=count,
-                        next_seeds=[trial_seed(cfg.seed, r, int(k) + 1)
-                                    for r, k in zip(self.runs, self.trial)],
-                        restart=not cfg.no_restart)
-        for i in np.flatnonzero(self.trial < cfg.trials):
-            line = f"{self.controller},{self.runs[i]},{self.trial[i] + 1},{res.speed[i]:.6f}"
-            csv.write(line)
-            self.lines[i].append(line)
-        self.trial += 1
-        self.u = res.u
-
-    def checkpoint(self, path: Path) -> None:
-        # at a trial boundary: the learner has already chosen each new trial's first command u
-        save_rows(path, self.learner, self.runs, lambda i: {
-            "progress": int(self.trial[i]), "trial": int(self.trial[i]), "u": self.u[i].copy(),
-            "counts": self.counts[i].copy()})
-
-    def close(self) -> None:
-        for env in self.envs:
-            env.close()
+    def __call__(self, state) -> None:
+        x = self.learner.sensors.net_input(state.obs)
+        for i in np.flatnonzero(state.counted):
+            self.counts[i, self.axes, _occupancy_index(x[i], self.grid, self.cells)] += 1
 
 
 def run_hexapod(cfg: HexapodConfig, out, *, executor=None, workers: int = 1, resume: bool = False,

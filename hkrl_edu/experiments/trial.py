@@ -74,48 +74,43 @@ def run_trial(envs, learner, seeds=None, *, learn: bool = True, record=(), u=Non
     unknown = set(record) - set(RECORDS)
     if unknown:
         raise ValueError(f"record must name some of {RECORDS}, got {sorted(unknown)}")
-    R = len(envs)
+    from hkrl_edu.hexapod_batch import HexapodBatch
+    from hkrl_edu.loop import first_command, run
+
+    env = HexapodBatch(envs, lambda i, k: seeds[i] if k == 0 else next_seeds[i])
+    env.restarts = env.restarts and restart
     if u is None:
-        obs = np.stack([env.reset(seed=s)[0].astype(float) for env, s in zip(envs, seeds)])
-        learner.start_trial()
-        u = learner.step(obs, np.zeros(R), learn=False, learn_probe=False)
+        u = first_command(env, learner)
     else:
-        obs = np.zeros((R,) + envs[0].observation_space.shape)
+        env.next_trial[:] = 1  # the envs are in a trial already: a reset starts the next one
     rec = {name: [] for name in record}
-    rewards, speed, truncated, steps = np.zeros(R), np.full(R, np.nan), np.zeros(R, bool), 0
-    while not truncated.any() and (max_steps is None or steps < max_steps):
-        _record_command(rec, learner.ac, u)
-        for i, env in enumerate(envs):
-            o, rewards[i], _, truncated[i], info = env.step(u[i])
-            obs[i] = o
-            if truncated[i]:
-                speed[i] = info.get("mean_speed", np.nan)
-        steps += 1
-        for name, value in (("obs", obs), ("reward", rewards)):
+    speed = np.full(env.n, np.nan)
+
+    def command_parts(u):  # what the command u was made of (the names rec asks for)
+        ac = learner.ac
+        for name, fn in (("u", lambda: np.array(u)), ("probe", lambda: np.array(ac.p_prev)),
+                         ("actor", lambda: ac.actor(ac.b_prev)),
+                         ("sigma", lambda: ac.sigma(ac.V_prev))):
+            if name in rec:
+                rec[name].append(fn())
+
+    def record_step(state):
+        for name, value in (("obs", state.obs), ("reward", state.reward)):
             if name in rec:
                 rec[name].append(value.copy())
+        speed[state.done] = state.info["mean_speed"][state.done]
         if on_step is not None:
-            on_step(obs)
-        if truncated.any() and not truncated.all():
-            raise RuntimeError("the envs of a batch must end their trials together")
-        if truncated.any() and next_seeds is not None:
-            obs_new = np.stack([env.reset(seed=s)[0].astype(float)
-                                for env, s in zip(envs, next_seeds)])
-            new = np.ones(R, dtype=bool) if restart else None
-        else:
-            new = obs_new = None
-        u = learner.step(obs, rewards.copy(), learn=learn, learn_probe=learn, new_trial=new,
-                         obs_new=obs_new)
-    return TrialResult(speed=speed, steps=steps,
-                       records={k: np.array(v) for k, v in rec.items()},
-                       u=u if next_seeds is not None else None)
+            on_step(state.obs)
+        if not state.done.any():
+            command_parts(state.u)  # the command of the next step of this trial
 
-
-def _record_command(rec: dict, ac, u) -> None:
-    """Append to ``rec`` what the command ``u`` was made of (the names ``rec`` asks for)."""
-    for name, value in (("u", u), ("probe", ac.p_prev)):
-        if name in rec:
-            rec[name].append(np.array(value))
-    for name, fn, arg in (("actor", ac.actor, ac.b_prev), ("sigma", ac.sigma, ac.V_prev)):
-        if name in rec:
-            rec[name].append(fn(arg))
+    command_parts(u)
+    state = run(env, learner, 1, u=u, learn=learn, reset_done=next_seeds is not None,
+                callbacks=[record_step], max_steps=max_steps)
+    steps = 0 if state is None else state.steps
+    if state is not None and not state.done.any():  # stopped by max_steps: the last command
+        for name in ("u", "probe", "actor", "sigma"):  # was not applied
+            if name in rec:
+                rec[name].pop()
+    return TrialResult(speed=speed, steps=steps, records={k: np.array(v) for k, v in rec.items()},
+                       u=state.u if next_seeds is not None and state is not None else None)
