@@ -180,7 +180,7 @@ def bwrap_command(blocked=()) -> list[str]:
         cmd += ["--ro-bind", str(d), f"{BOX_DIR}/site/{d.name}"]
     cmd += ["--ro-bind", str(SANDBOX_SCRIPT), f"{BOX_DIR}/_sandbox.py",
             "--proc", "/proc", "--dev", "/dev", "--size", str(TMP_SIZE), "--tmpfs", "/tmp",
-            "--chdir", "/tmp", "--", str(exe), "-I", "-S", "-B", f"{BOX_DIR}/_sandbox.py"]
+            "--remount-ro", "/", "--chdir", "/tmp", "--", str(exe), "-I", "-S", "-B", f"{BOX_DIR}/_sandbox.py"]
     return cmd
 
 

@@ -96,7 +96,7 @@ def encode(value, arrays: dict, depth: int = 0) -> dict:
         if arr.size > MAX_ELEMENTS:
             return {"t": "object", "type": f"ndarray of {arr.size} elements (too large)"}
         key = f"a{len(arrays)}"
-        arrays[key] = np.ascontiguousarray(arr)
+        arrays[key] = np.array(arr, order="C")  # keeps 0-d arrays 0-d
         return {"t": "scalar" if isinstance(value, np.generic) else "array", "k": key}
     if isinstance(value, (tuple, list)) and depth < 4 and len(value) <= 64:
         kind = "tuple" if isinstance(value, tuple) else "list"
