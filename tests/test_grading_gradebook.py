@@ -58,6 +58,9 @@ def test_student_names_from_file_or_folder(tmp_path):
     paths = [tmp_path / "alice" / "01.ipynb", tmp_path / "bob" / "01.ipynb"]
     assert student_names(paths) == ["alice", "bob"]
     assert student_names(paths, "stem") == ["01", "01"]
+    # nbgrader's layout: submitted/<student>/<assignment>/, the assignment names nobody
+    nbg = [tmp_path / "submitted" / s / "ps" / "03.ipynb" for s in ("alice", "bob")]
+    assert student_names(nbg) == ["alice", "bob"]
     with pytest.raises(ValueError, match="auto, stem or folder"):
         student_names(paths, "name")
 

@@ -180,3 +180,57 @@ def test_nbgrader_command_line_on_the_reference_notebooks(tmp_path):
         for s in ("good", "stub", "cheat"):
             rep = grade(tmp_path / "submitted" / s / "ps" / n, timeout=60, source=NOTEBOOKS)
             assert _by_label(rep) == _nbgrader_by_label(scores[s]), (n, s, rep.table())
+
+
+def test_the_isolated_grader_writes_nbgrader_s_gradebook(tmp_path, monkeypatch):
+    """``hkrl-edu assignment grade --nbgrader COURSE --assignment ps`` in a throwaway course: the
+    correct, partly right and stub students of the in-kernel test, graded under bubblewrap with a
+    secret, their points in nbgrader's gradebook (formgrader's), feedback generated from it."""
+    import nbgrader.api
+    from nbgrader.apps import NbGraderAPI
+    from traitlets.config import Config
+
+    from hkrl_edu.cli import main as cli_main
+
+    monkeypatch.setattr(nbgrader.api, "get_alembic_version", lambda: "97ff5dd1a5a0")
+    source = _small_03()
+    _course(tmp_path, {"ps.ipynb": source})
+    monkeypatch.chdir(tmp_path)
+    cfg = Config()
+    cfg.CourseDirectory.root = str(tmp_path)
+    cfg.CourseDirectory.course_id = "hkrl"
+    api = NbGraderAPI(config=cfg)
+    assert api.generate_assignment("ps", force=True, create=True)["success"]
+    release = nbformat.read(tmp_path / "release" / "ps" / "ps.ipynb", as_version=4)
+    good = copy.deepcopy(release)
+    right = {c.metadata["nbgrader"]["grade_id"]: c.source for c in source.cells
+             if c.metadata.get("nbgrader", {}).get("solution")}
+    for c in good.cells:
+        gid = c.metadata.get("nbgrader", {}).get("grade_id", "")
+        if gid in right:
+            c.source = right[gid]
+    for s, nb in {"good": good, "wrong": _fill(release, WRONG), "stub": release}.items():
+        _submit(tmp_path, s, "ps.ipynb", nb)
+    (tmp_path / "secret.txt").write_text("a course secret of 32 characters\n")
+    assert cli_main(["assignment", "grade", "--nbgrader", str(tmp_path), "--assignment", "ps",
+                     "--secret-file", str(tmp_path / "secret.txt"), "--timeout", "60"]) == 0
+    scores = _scores(tmp_path, ["good", "wrong", "stub"], "ps")
+    assert scores["good"] == {"show_11": 0, "check_11": 3, "hidden_11": 1, "show_12": 0,
+                              "check_12": 3, "hidden_12": 1}, scores["good"]
+    assert sum(scores["stub"].values()) == 0, scores["stub"]
+    assert scores["wrong"]["check_11"] == 0 and scores["wrong"]["check_12"] == 2, scores["wrong"]
+    from nbgrader.api import Gradebook
+
+    with Gradebook(f"sqlite:///{tmp_path / 'gradebook.db'}") as gb:
+        nb = gb.find_submission_notebook("ps", "ps", "wrong")
+        comments = {c.name: c.auto_comment for c in nb.comments}
+        assert "batch: FAILED" in comments["exercise_12"], comments
+        assert gb.find_submission("ps", "good").score == 8
+    assert (tmp_path / "autograded" / "good" / "ps" / "ps.ipynb").is_file()
+    res = api.generate_feedback("ps", "wrong", force=True)
+    assert res["success"], res.get("error")
+    html = (tmp_path / "feedback" / "wrong" / "ps" / "ps.html").read_text()
+    assert "batch: FAILED" in html
+    # without the assignment in the gradebook the command says what to run first
+    assert cli_main(["assignment", "grade", "--nbgrader", str(tmp_path), "--assignment",
+                     "other"]) == 2

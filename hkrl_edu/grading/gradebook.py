@@ -34,13 +34,20 @@ MESSAGE_COLUMNS = ("student", "submission", "label", "points", "max_points", "me
 def student_names(paths, mode: str = "auto") -> list[str]:
     """The student of each submission: its file name without suffix (``stem``) or its folder's
     name (``folder``).  ``auto``: ``stem`` when every submission sits in one folder
-    (``submissions/alice.ipynb``), else ``folder`` (``submissions/alice/01_continuous_rl.ipynb``)."""
+    (``submissions/alice.ipynb``), else ``folder`` (``submissions/alice/01_continuous_rl.ipynb``;
+    in nbgrader's ``submitted/alice/ps/01.ipynb`` the folder above the shared ``ps``)."""
     paths = [Path(p) for p in paths]
     if mode not in ("auto", "stem", "folder"):
         raise ValueError(f"student naming must be auto, stem or folder, got {mode!r}")
     if mode == "auto":
         mode = "stem" if len({p.resolve().parent for p in paths}) == 1 else "folder"
-    return [p.stem if mode == "stem" else p.resolve().parent.name for p in paths]
+    if mode == "stem":
+        return [p.stem for p in paths]
+    parents = [p.resolve().parent for p in paths]
+    # nbgrader's submitted/<student>/<assignment>/: the assignment's folder names nobody
+    while len({q for q in parents}) > 1 and len({q.name for q in parents}) == 1:
+        parents = [q.parent for q in parents]
+    return [q.name for q in parents]
 
 
 def assignment_labels(named: list[tuple[str, GradeReport]]) -> list[str]:
