@@ -28,42 +28,72 @@ COLORS = {"rl": "tab:green", "hk": "tab:red"}
 LABELS = {"rl": "RL (coloured-noise probe)", "hk": "RL + homeokinetic probe"}
 
 
-def _binned(arr: np.ndarray, every: int):
-    """Mean over experiments of trial blocks of ``every`` trials; error = sd over experiments."""
+def _blocks(arr: np.ndarray, every: int):
+    """Per-run means of consecutive blocks of ``every`` trials: ``(x, blocks)``, x the last trial
+    of each block, blocks of shape (runs, blocks); NaN where a run has not reached a trial yet."""
     n_exp, T = arr.shape
+    every = max(1, min(every, T))
     nb = T // every
-    if nb == 0:
-        return np.arange(1, T + 1), np.nanmean(arr, 0), np.nanstd(arr, 0)
-    # NaN marks trials a run has not reached yet (a run in progress): averaged over the others
-    blocks = arr[:, : nb * every].reshape(n_exp, nb, every).mean(-1)
-    x = (np.arange(nb) + 1) * every
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        blocks = np.nanmean(arr[:, : nb * every].reshape(n_exp, nb, every), axis=-1)
+    return (np.arange(nb) + 1) * every, blocks
+
+
+def _binned(arr: np.ndarray, every: int):
+    """Mean over experiments of trial blocks of ``every`` trials and the half-width of its
+    Student-t 95 % interval (0 where fewer than two experiments have the block)."""
+    from scipy.stats import t as student_t
+
+    x, blocks = _blocks(arr, every)
     n = np.sum(~np.isnan(blocks), axis=0)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
         mean = np.nanmean(blocks, axis=0)  # NaN (not drawn) where no run has the block yet
-        sd = np.nanstd(blocks, axis=0, ddof=1) if n_exp > 1 else np.zeros(nb)
-    return x, mean, np.where(n > 1, sd, 0.0)
+        sd = np.nanstd(blocks, axis=0, ddof=1)
+    half = np.where(n > 1, student_t.ppf(0.975, np.maximum(n - 1, 1)) * sd
+                    / np.sqrt(np.maximum(n, 1)), 0.0)
+    return x, mean, np.nan_to_num(half)
 
 
-def plot_learning_curve(ax, data: dict, every: int, ylabel: str, *, steps_axis=None):
-    """Mean per block of trials with error bars over experiments/runs, one trace per controller."""
+def _integer_trials(ax) -> None:
+    from matplotlib.ticker import MaxNLocator
+
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+
+
+def plot_learning_curve(ax, data: dict, every: int, ylabel: str, *, steps_axis=None,
+                        floor: float | None = None):
+    """Mean per block of trials with its Student-t 95 % interval over experiments/runs as error
+    bars, one trace per controller; ``floor`` clips the bars' lower ends where the quantity
+    cannot go (t_up >= 0 s), and the legend says so."""
     for c, arr in data.items():
-        x, m, sd = _binned(arr, every)
-        ax.errorbar(x, m, yerr=sd, color=COLORS.get(c), label=LABELS.get(c, c), marker="o",
-                    ms=3, capsize=2, lw=1.2)
-    ax.set_xlabel("Trial")
+        x, m, half = _binned(arr, every)
+        lo = m - half if floor is None else np.minimum(half, m - floor)
+        ax.errorbar(x, m, yerr=[lo, half], color=COLORS.get(c), label=LABELS.get(c, c),
+                    marker="o", ms=3, capsize=2, lw=1.2)
+    n = max(a.shape[0] for a in data.values())
+    clip = f", clipped at {floor:g}" if floor is not None else ""
+    ax.plot([], [], " ", label=f"bars: 95 % t-interval of the mean over {n}{clip}")
+    ax.set_xlabel(f"trial (points: means of {every}-trial blocks, at the block's last trial)")
     ax.set_ylabel(ylabel)
+    _integer_trials(ax)
     ax.grid(alpha=0.3)
     ax.legend(loc="best", fontsize=8)
 
 
-def _finish(fig, ax, ylabel: str, path):
+def _finish(fig, ax, ylabel: str, path, caption: str | None = None):
     """Label the right-hand panel, lay out, and save (and close) the figure if ``path`` is given."""
-    ax.set_xlabel("Trial")
+    ax.set_xlabel("trial")
     ax.set_ylabel(ylabel)
+    _integer_trials(ax)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
-    fig.tight_layout()
+    if caption:
+        fig.text(0.01, 0.01, caption, fontsize=7.5, ha="left", va="bottom", wrap=True)
+        fig.tight_layout(rect=(0, 0.07, 1, 1))
+    else:
+        fig.tight_layout()
     if path is not None:
         fig.savefig(path, dpi=120)
         plt.close(fig)
@@ -71,35 +101,61 @@ def _finish(fig, ax, ylabel: str, path):
 
 
 def plot_pendulum(data: dict, path=None, cfg=None, every: int | None = None):
-    """Fig. 2: mean t_up per trial (points every 20 trials, error bars = sd over experiments), and
-    the fraction of successful trials (t_up > 10 s, Doya's criterion)."""
+    """Fig. 2: mean t_up per block of trials (every 20 trials; error bars: the Student-t 95 %
+    interval of the mean over experiments, clipped at 0 s), and the fraction of successful trials
+    (t_up > 10 s, Doya's criterion)."""
     T = data[next(iter(data))].shape[1]
     every = every or (20 if T >= 40 else max(1, T // 10))
     success = getattr(cfg, "success_t_up", 10.0)
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.2))
-    plot_learning_curve(a1, data, every, "time up, t_up (s)")
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.6))
+    plot_learning_curve(a1, data, every, "time up, t_up (s)", floor=0.0)
+    a1.set_ylim(bottom=0)
     sec = a1.secondary_yaxis("right", functions=(lambda s: s * 100, lambda k: k / 100))
-    sec.set_ylabel("10 ms steps (the paper's 'Time up' unit, probably)")
-    n_exp = {c: a.shape[0] for c, a in data.items()}
-    a1.set_title(f"Fig. 2: swing-up, mean over {max(n_exp.values())} experiments")
+    sec.set_ylabel("t_up in 10 ms steps")
+    n_exp = max(a.shape[0] for a in data.values())
+    a1.set_title(f"Fig. 2: swing-up, {n_exp} experiments x {T} trials per controller")
     for c, arr in data.items():
         x, m, _ = _binned((arr > success).astype(float), every)
         a2.plot(x, m, color=COLORS.get(c), marker="o", ms=3, label=LABELS.get(c, c))
     a2.set_ylim(-0.02, 1.02)
-    return _finish(fig, a2, f"fraction of trials with t_up > {success:g} s", path)
+    caption = ("t_up: the time in a trial with the pendulum within 45 degrees of upright. The "
+               "paper's axis, 'Time up', has no unit; its plateau (~1300) matches 10 ms steps, "
+               "hence the right-hand scale (s x 100).")
+    return _finish(fig, a2, f"fraction of trials with t_up > {success:g} s", path, caption)
 
 
-def plot_hexapod(data: dict, path=None, every: int | None = None, window: int = 50):
-    """Fig. 4: average speed per trial (points every 200 trials, error bars over runs) and a
-    moving average of the per-trial mean over runs (thick) and of each run (thin): with three
-    runs the spread between runs says more than an error bar."""
+def plot_hexapod(data: dict, path=None, every: int | None = None, window: int = 50, cfg=None):
+    """Fig. 4: each run's mean speed per block of trials (every 200 trials) with the median and
+    interquartile range over runs (the spread as it is, skew included), and a moving average of
+    each run (thin) and of the mean over runs (thick). Both y axes start at 0; the title names
+    the runs, trials and physics rate (``cfg.physics_hz``, when ``cfg`` is given)."""
     T = data[next(iter(data))].shape[1]
     every = every or (200 if T >= 400 else max(1, T // 10))
     # a short run gets a shorter window, so that the moving average has points to draw
     window = max(1, min(window, (T + 1) // 2))
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.2))
-    plot_learning_curve(a1, data, every, "mean speed per trial (m/s)")
-    a1.set_title("Fig. 4: hexapod, mean +- s.d. over runs")
+    runs = max(a.shape[0] for a in data.values())
+    hz = getattr(cfg, "physics_hz", None)
+    physics = f", {hz} Hz physics" if hz else ""
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.6))
+    for k, (c, arr) in enumerate(data.items()):
+        x, blocks = _blocks(arr, every)
+        shift = (k - 0.5) * 0.12 * every  # the two controllers' points side by side
+        for row in blocks:
+            a1.plot(x + shift, row, ".", color=COLORS.get(c), ms=3, alpha=0.5)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            q1, med, q3 = np.nanpercentile(blocks, [25, 50, 75], axis=0)
+        a1.errorbar(x + shift, med, yerr=[med - q1, q3 - med], color=COLORS.get(c), marker="o",
+                    ms=4, capsize=2, lw=1.2, label=LABELS.get(c, c))
+    a1.plot([], [], " ", label="median, bars: interquartile range; dots: each run")
+    a1.set_xlabel(f"trial (means of {every}-trial blocks, at the block's last trial)")
+    a1.set_ylabel("mean speed per trial (m/s)")
+    a1.set_ylim(bottom=0)
+    _integer_trials(a1)
+    a1.grid(alpha=0.3)
+    a1.legend(loc="best", fontsize=8)
+    a1.set_title(f"Fig. 4: hexapod, {runs} runs x {T} trials per controller{physics}",
+                 fontsize=10)
     for c, arr in data.items():
         with warnings.catch_warnings():  # trials no run has reached yet are NaN
             warnings.simplefilter("ignore", RuntimeWarning)
@@ -116,7 +172,11 @@ def plot_hexapod(data: dict, path=None, every: int | None = None, window: int = 
                 if len(row) >= w:
                     a2.plot(np.arange(w, len(row) + 1), np.convolve(row, np.ones(w) / w, "valid"),
                             color=COLORS.get(c), lw=0.6, alpha=0.6)
-    return _finish(fig, a2, f"moving average over {window} trials (m/s); thin: each run", path)
+    a2.set_ylim(bottom=0)
+    a2.plot([], [], " ", label="thick: mean over runs; thin: each run")
+    caption = ("Speed: the thorax's x-y displacement over the last 1 s, per control step, "
+               "averaged over the 20 s trial (m/s).")
+    return _finish(fig, a2, f"speed, moving average over {window} trials (m/s)", path, caption)
 
 
 def sensorimotor_loop(ax=None):
