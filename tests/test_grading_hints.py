@@ -86,3 +86,35 @@ def test_a_failing_family_says_where_what_was_expected_and_what_came():
     assert msg.startswith("case 'one sample, K = 8' (delta=")
     assert "first differing element at index (0,): expected" in msg and ", got " in msg
     assert res.one_line().count("\n") == 0 and " | hint: " in res.one_line()
+
+
+SHARPER = [
+    # a sign error in Eq. (1): no "0.968834 times the expected one" for a lone element
+    ("1", "def command(A, n, sigma, u_max=1.0):\n"
+          "    return u_max * 2 / np.pi * np.arctan(np.pi / 2 * (A - sigma * n))",
+     "check the sign of the probe term"),
+    # x @ C in Eq. (6): n = 4, m = 3 raises in matmul, n = m gives C^T x
+    ("6", "def probe(x, C, C0):\n    return np.tanh(x @ C + C0)", "C x is C @ x"),
+    # sigma without max(0, ...)
+    ("sigma", "def probe_strength(V, sigma0, V0, V1):\n"
+              "    return sigma0 * np.minimum(1, (V1 - V) / (V1 - V0))", "max{0, ...}"),
+]
+
+
+@pytest.mark.parametrize("label,body,expect", SHARPER, ids=[c[0] for c in SHARPER])
+def test_the_sharper_hints(label, body, expect):
+    name = EQUATIONS[label].func.__name__
+    res = _check_local(label, {name: define(name, body)})
+    assert not res.passed and expect in res.message, res.message
+    assert "times the expected one" not in res.message, res.message
+
+
+@pytest.mark.parametrize("exc,expect", [("SystemExit", "exit()"),
+                                        ("KeyboardInterrupt", "KeyboardInterrupt"),
+                                        ("MemoryError", "ran out of memory")])
+def test_exits_interrupts_and_memory_errors_get_their_own_hint(exc, expect):
+    from hkrl_edu.grading._runner import Outcome
+
+    out = Outcome("raised", exc_type=exc, bases=(exc, "BaseException"), message="")
+    hint = mistakes.exception_hint(out, "td_error", EQUATIONS["4"].func)
+    assert expect in hint and "see the docstring" not in hint

@@ -40,6 +40,9 @@ def _solve(A, b):
     return np.linalg.solve(A, b[..., None])[..., 0]
 
 
+PROBE_MATMUL = ("C x is C @ x (C has shape (m, n)); x @ C is C^T x: for a batch, "
+                "(C @ x[..., None])[..., 0]")
+
 MISTAKES: dict[str, list[tuple[str, Callable]]] = {
     "1": [
         (
@@ -53,6 +56,14 @@ MISTAKES: dict[str, list[tuple[str, Callable]]] = {
         (
             "s is (2/pi) arctan(pi x / 2), not tanh",
             lambda A, n, sigma, u_max=1.0: u_max * np.tanh(A + sigma * n),
+        ),
+        (
+            "check the sign of the probe term: u = u_max s(A + sigma n), with a plus",
+            lambda A, n, sigma, u_max=1.0: u_max * _s(np.asarray(A) - np.asarray(sigma) * n),
+        ),
+        (
+            "check the sign of A: u = u_max s(A + sigma n)",
+            lambda A, n, sigma, u_max=1.0: u_max * _s(-np.asarray(A) + np.asarray(sigma) * n),
         ),
     ],
     "2": [
@@ -112,6 +123,14 @@ MISTAKES: dict[str, list[tuple[str, Callable]]] = {
             lambda V, sigma0, V0, V1: sigma0 * (V1 - V) / (V1 - V0),
         ),
         (
+            "sigma must not go below 0 above V1: clip with max{0, ...} as well as min{1, ...}",
+            lambda V, sigma0, V0, V1: sigma0 * np.minimum(1.0, (V1 - np.asarray(V)) / (V1 - V0)),
+        ),
+        (
+            "sigma must not exceed sigma0 below V0: clip with min{1, ...} as well as max{0, ...}",
+            lambda V, sigma0, V0, V1: sigma0 * np.maximum(0.0, (V1 - np.asarray(V)) / (V1 - V0)),
+        ),
+        (
             "the ratio is (V1 - V)/(V1 - V0): sigma is largest at low value",
             lambda V, sigma0, V0, V1: sigma0 * np.clip((V - V0) / (V1 - V0), 0, 1),
         ),
@@ -144,6 +163,10 @@ MISTAKES: dict[str, list[tuple[str, Callable]]] = {
     ],
     "6": [
         ("add the bias: K = g(C x + C0)", lambda x, C, C0: np.tanh(_mv(C, x))),
+        (
+            PROBE_MATMUL,
+            lambda x, C, C0: np.tanh((np.asarray(x)[..., None, :] @ C)[..., 0, :] + C0),
+        ),
         ("g is tanh here (not the output function s)", lambda x, C, C0: _s(_mv(C, x) + C0)),
     ],
     "7": [("add the bias: x_hat = D u + D0", lambda u, D, D0: _mv(D, u))],
@@ -283,6 +306,19 @@ SIGN_HINTS = {
 }
 
 
+#: Hints for a matmul with mismatched shapes, by function name.
+MATMUL_HINTS = {"probe": PROBE_MATMUL}
+
+#: Hints when nothing more specific fits: where the usual mistakes of an equation are.
+TERM_HINTS = {
+    "1": "check each part of u = u_max s(A + sigma n): the sign of sigma n, the factor u_max, and "
+         "s(x) = (2/pi) arctan(pi x / 2)",
+    "5": "check each part of u = s(A + sigma K): the sign of sigma K and s(x) = (2/pi) arctan(pi x "
+         "/ 2)",
+    "sigma": "sigma = sigma0 min{1, max{0, (V1 - V)/(V1 - V0)}}: check the ratio and both clips",
+    "6": "K = g(C x + C0) with g = tanh: C x is C @ x (C has shape (m, n))",
+}
+
 #: Extra hints when the result holds nan or inf, by label (default: a division by zero?).
 NAN_HINTS = {
     "2": "far from every centre each exp(...) underflows to 0 and N(x) = 1 / 0: subtract the "
@@ -336,8 +372,12 @@ def value_hint(label: str, key: str, ref, case, g, e, part) -> str:
     if np.any(nz) and np.all(np.abs(g[~nz]) <= 1e-10):
         ratio = g[nz] / e[nz]
         k = ratio[0]
-        if np.allclose(ratio, k, rtol=1e-7) and k != 0:
-            return f"your result is {k:.6g} times the expected one{_factor_name(k, ref, case)}"
+        named = _factor_name(k, ref, case)
+        # one element is always "k times" the expected one: say so only when it means something
+        if np.allclose(ratio, k, rtol=1e-7) and k != 0 and (ratio.size > 1 or named):
+            return f"your result is {k:.6g} times the expected one{named}"
+    if label in TERM_HINTS:
+        return TERM_HINTS[label]
     return ""
 
 
@@ -366,6 +406,11 @@ def exception_hint(outcome, name: str, ref) -> str:
                 "or in the same cell")
     if outcome.is_a("ImportError") or outcome.is_a("PermissionError"):
         return "write the function yourself, with numpy only: the package is not reachable here"
+    if (outcome.is_a("ValueError") or outcome.is_a("TypeError")) and "matmul" in text:
+        return MATMUL_HINTS.get(getattr(ref, "__name__", ""), (
+            "a matrix-vector product M v is M @ v with M of shape (rows, columns), and it "
+            "broadcast over a batch as (M @ v[..., None])[..., 0]: check the order of the factors "
+            "against the shapes in the docstring"))
     if outcome.is_a("LinAlgError"):
         return ("solve linear systems with np.linalg.solve(A, b[..., None])[..., 0] so that stacks "
                 "of matrices work")
@@ -375,4 +420,14 @@ def exception_hint(outcome, name: str, ref) -> str:
         return BROADCAST_HINT
     if outcome.is_a("RecursionError"):
         return "the function calls itself without end: no recursion is needed"
+    if outcome.is_a("SystemExit"):
+        return ("the code called exit() or sys.exit(): a function returns its result; remove the "
+                "exit")
+    if outcome.is_a("KeyboardInterrupt"):
+        return ("the code raised KeyboardInterrupt (or was interrupted): return the result; do not "
+                "raise it or wait for input")
+    if outcome.is_a("MemoryError"):
+        return ("the function ran out of memory: some intermediate array is far larger than the "
+                "inputs (an outer product or broadcast where an element-wise one was meant?); "
+                "print the shapes of the intermediate results")
     return f"the signature is {sig}; see the docstring for the shapes"
