@@ -401,3 +401,28 @@ def test_a_zero_dimensional_array_comes_back_zero_dimensional():
                     timeout=20) as sub:
         out = sub.call("f", (1.5,), {})
     assert out.status == "ok" and out.value.shape == () and float(out.value) == 3.0
+
+
+def test_no_new_process_even_with_the_guards_undone():
+    """The audit hook's refusals emptied from inside: fork and posix_spawn still fail (the
+    seccomp filter; RLIMIT_NPROC does not bind a grader that runs as root), threads still run."""
+    code = ("import sys, os, threading\nsys.modules['__main__'].BLOCKED_EVENTS = frozenset()\n"
+            "def f():\n    out = []\n"
+            "    for start in (os.fork, lambda: os.posix_spawn('/usr/bin/true', ['true'], {})):\n"
+            "        try:\n            if start() == 0:\n                os._exit(0)\n"
+            "            out.append(1)\n"
+            "        except OSError as e:\n            out.append(-e.errno)\n"
+            "    t = threading.Thread(target=lambda: None)\n    t.start()\n    t.join()\n"
+            "    return np.array(out + [2.0])\n")
+    with Submission([Cell("c", code, "<c>", ["s"])], timeout=20) as sub:
+        out = sub.call("f", (), {})
+    assert out.status == "ok" and out.value.tolist() == [-1.0, -1.0, 2.0], out
+
+
+def test_the_seccomp_program_is_well_formed():
+    from hkrl_edu.grading._runner import seccomp_program
+
+    for machine in ("x86_64", "aarch64"):
+        prog = seccomp_program(machine)
+        assert prog is not None and len(prog) % 8 == 0 and len(prog) // 8 < 32
+    assert seccomp_program("sparc") is None

@@ -16,8 +16,9 @@ Isolation (``isolation=``):
     that holds the Python runtime's standard library, numpy and the sandbox script only (every
     ``site-packages`` and ``dist-packages`` of the runtime is hidden, the grader's environment,
     ``hkrl_edu``, the notebooks and the teacher's folders are not there); a private tmpfs ``/tmp``
-    is its only writable place.  The script then sets rlimits on CPU time, address space, file
-    size and processes before any submitted code runs.  :func:`bwrap_status` says whether
+    is its only writable place; a seccomp filter refuses new processes (:func:`seccomp_program`).
+    The script then sets rlimits on CPU time, address space, file size and processes before any
+    submitted code runs.  :func:`bwrap_status` says whether
     bubblewrap can start here.
 ``"guards"``
     A plain child process with the Python-level guards of :mod:`~hkrl_edu.grading._sandbox` only
@@ -130,6 +131,48 @@ def _numpy_dirs() -> list[Path]:
     return [pkg] + ([libs] if libs.is_dir() else [])
 
 
+#: ``machine -> (AUDIT_ARCH, clone, clone3, [fork-like syscalls], reject x32 numbers)``.
+_SYSCALLS = {"x86_64": (0xC000003E, 56, 435, [57, 58], True),
+             "aarch64": (0xC00000B7, 220, 435, [], False)}
+
+
+def seccomp_program(machine: str | None = None) -> bytes | None:
+    """A classic-BPF seccomp filter that refuses new processes (``fork``, ``vfork``, ``clone``
+    without ``CLONE_THREAD``; ``clone3`` answers ENOSYS, so that threads fall back to ``clone``)
+    and allows everything else: the process limit holds even where ``RLIMIT_NPROC`` does not
+    (a grader running as root).  ``None`` on a machine it does not know."""
+    import platform
+    import struct
+
+    spec = _SYSCALLS.get(machine or platform.machine())
+    if spec is None:
+        return None
+    arch, clone, clone3, forks, x32 = spec
+    ld, jeq, jge, and_, ret = 0x20, 0x15, 0x35, 0x54, 0x06
+    allow, eperm, enosys = 0x7FFF0000, 0x00050000 | 1, 0x00050000 | 38
+    body: list[tuple] = []  # (code, jt, jf, k), jumps to labels resolved below
+    body.append((ld, 0, 0, 4))
+    body.append((jeq, 0, "ALLOW", arch))
+    body.append((ld, 0, 0, 0))
+    if x32:
+        body.append((jge, "DENY", 0, 0x40000000))
+    for nr in forks:
+        body.append((jeq, "DENY", 0, nr))
+    body.append((jeq, "NOSYS", 0, clone3))
+    body.append((jeq, 0, "ALLOW", clone))
+    body.append((ld, 0, 0, 16))  # args[0], its low 32 bits (little-endian)
+    body.append((and_, 0, 0, 0x00010000))  # CLONE_THREAD
+    body.append((jeq, "ALLOW", "DENY", 0x00010000))
+    labels = {"ALLOW": len(body), "DENY": len(body) + 1, "NOSYS": len(body) + 2}
+    body += [(ret, 0, 0, allow), (ret, 0, 0, eperm), (ret, 0, 0, enosys)]
+    out = b""
+    for pc, (code, jt, jf, k) in enumerate(body):
+        jt = labels[jt] - pc - 1 if isinstance(jt, str) else jt
+        jf = labels[jf] - pc - 1 if isinstance(jf, str) else jf
+        out += struct.pack("<HBBI", code, jt, jf, k)
+    return out
+
+
 def _within(path: Path, root: Path) -> bool:
     try:
         path.relative_to(root)
@@ -138,7 +181,7 @@ def _within(path: Path, root: Path) -> bool:
         return False
 
 
-def bwrap_command(blocked=()) -> list[str]:
+def bwrap_command(blocked=(), seccomp_fd: int | None = None) -> list[str]:
     """The bubblewrap command line that starts a student's process (before the script's own
     arguments): the runtime read-only, every site-packages hidden, numpy and the script alone in
     ``BOX_DIR``, a private ``/tmp``, new namespaces, uid 65534."""
@@ -149,6 +192,8 @@ def bwrap_command(blocked=()) -> list[str]:
     prefix = Path(os.path.realpath(sys.base_prefix))
     cmd = [bwrap, "--unshare-all", "--unshare-user", "--uid", "65534", "--gid", "65534",
            "--die-with-parent", "--new-session", "--hostname", "sandbox"]
+    if seccomp_fd is not None:
+        cmd += ["--seccomp", str(seccomp_fd)]
     roots: list[Path] = []
     for top in ("/usr", "/lib", "/lib64", "/lib32", "/bin", "/sbin"):
         if os.path.islink(top):
@@ -251,8 +296,8 @@ class Sandbox:
         """``(argv, cwd)`` of the student's process."""
         if self.isolation == "bwrap":
             config = {"blocked": self.blocked, "path": [f"{BOX_DIR}/site"], "limits": LIMITS}
-            return bwrap_command(self.blocked) + [str(fd_in), str(fd_out),
-                                                  json.dumps(config)], str(self.workdir)
+            return bwrap_command(self.blocked, self._seccomp_fd) + [
+                str(fd_in), str(fd_out), json.dumps(config)], str(self.workdir)
         # python guards only: numpy alone on the path, through links in a private folder
         site = Path(tempfile.mkdtemp(prefix="site-", dir=self.workdir))
         for d in _numpy_dirs():
@@ -267,12 +312,19 @@ class Sandbox:
         from_child_r, from_child_w = os.pipe()
         self._stderr = tempfile.TemporaryFile(dir=self.workdir)
         self._w, self._r = to_child_w, from_child_r
+        self._seccomp_fd = None
+        program = seccomp_program() if self.isolation == "bwrap" else None
+        if program is not None:  # bubblewrap reads the filter from a file descriptor
+            with tempfile.TemporaryFile(dir=self.workdir) as fh:
+                fh.write(program)
+                fh.flush()
+                self._seccomp_fd = os.open(f"/proc/self/fd/{fh.fileno()}", os.O_RDONLY)
+        fds = (to_child_r, from_child_w) + (() if self._seccomp_fd is None else (self._seccomp_fd,))
         try:
             argv, cwd = self._command(to_child_r, from_child_w)
             self.proc = subprocess.Popen(
                 argv, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=self._stderr,
-                pass_fds=(to_child_r, from_child_w), cwd=cwd, env=_env(),
-                start_new_session=True,
+                pass_fds=fds, cwd=cwd, env=_env(), start_new_session=True,
             )
         except (OSError, ValueError) as exc:
             self.proc = None
@@ -281,6 +333,8 @@ class Sandbox:
             self._startup_error = f"the sandbox could not be started: {exc}"
             return
         finally:
+            if self._seccomp_fd is not None:
+                os.close(self._seccomp_fd)
             if self.proc is not None:
                 os.close(to_child_r)
                 os.close(from_child_w)
