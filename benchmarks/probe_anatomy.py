@@ -71,7 +71,7 @@ def main(argv=None):
         stats = anatomy(cfg, learner, args.trials, learn=not args.frozen)
         if controller == "hk":
             stats.update(controller_stats(learner))
-        eps = cfg.eps_C if controller == "hk" else "-"
+        eps = cfg.hk.eps_C if controller == "hk" else "-"
         cells = [f"{stats[c]:.3g}" if c in stats else "" for c in ANATOMY_COLUMNS]
         lines.append(f"| {ckpt.parent.parent.name}/{ckpt.stem} | {eps} | {done} | "
                      + " | ".join(cells) + " |")

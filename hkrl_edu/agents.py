@@ -136,8 +136,7 @@ class Learner:
             size = m
         else:
             self.noise = None
-            self.hk = HomeokineticController.from_params(sensors.n_sensors, m, (self.batch,),
-                                                         hk or HomeokineticParams())
+            self.hk = HomeokineticController(sensors.n_sensors, m, (self.batch,), hk)
             size = sensors.n_sensors if self.hk.sensor_noise > 0 else 0
         seeds = range(self.batch) if seeds is None else list(seeds)
         if len(seeds) != self.batch:

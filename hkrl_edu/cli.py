@@ -59,8 +59,9 @@ def _add_run_args(p: argparse.ArgumentParser, what: str, count_name: str, config
                    help="overwrite an existing results folder")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--set", metavar="FIELD=VALUE", action="append", default=[],
-                   help=f"override a field of the {what} configuration dataclass "
-                        "(repeatable), e.g. --set eps_C=0.1")
+                   help=f"override a field of the {what} configuration (repeatable), e.g. "
+                        "--set trial_duration=10 --set hk.eps_C=0.05 (a learner's parameter: "
+                        "ac.NAME, hk.NAME); --set help lists the fields with their defaults")
 
 
 def _add_equations(sub) -> None:
@@ -286,11 +287,12 @@ def _controllers(arg: str) -> tuple:
 
 def _config(cls, args, count_name: str, **extra):
     """The scale's preset, with the options given on the command line and --set on top."""
-    import dataclasses
+    from hkrl_edu.experiments import config_from_overrides, field_help
 
-    from hkrl_edu.experiments import config_from_overrides
-
-    base = dataclasses.asdict(cls.at_scale(args.scale))
+    if "help" in args.set:
+        print(field_help(cls))
+        raise SystemExit(0)
+    base = cls.at_scale(args.scale).to_dict()
     base.update(seed=args.seed, controllers=_controllers(args.controller), **extra)
     for name in (count_name, "trials"):
         if getattr(args, name) is not None:

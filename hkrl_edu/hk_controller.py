@@ -49,7 +49,6 @@ __all__ = ["HomeokineticController", "HomeokineticParams"]  # the second from hk
 _STATE_KEYS = ("C", "C0", "D", "D0", "x_prev", "z_prev", "y_prev", "valid")
 #: The extra state of ``timing="paper"``: the history one step older (x_{t-1}, z_{t-1}) and its mask.
 _PAPER_STATE_KEYS = ("x_prev2", "z_prev2", "valid2")
-_P = HomeokineticParams  # the defaults of the controller's keywords are the dataclass's
 
 
 class HomeokineticController:
@@ -69,10 +68,10 @@ class HomeokineticController:
         Number of motors.
     batch_shape : tuple of int, default ()
         Leading batch axes; each row learns independently.
-    eps_C, eps_D, c_init, mode, model_input, lambda_R, lambda_D, sensor_noise, timing, on_divergence
-        The fields of :class:`HomeokineticParams`, which documents them and holds their defaults;
-        kept together as ``params`` (and each as an attribute, ``lambda_R`` resolved).
-        :meth:`from_params` builds the controller from one.
+    params : HomeokineticParams, optional
+        The controller's parameters (default ``HomeokineticParams()``), validated when it is made:
+        eps_C, eps_D, c_init, mode, model_input, lambda_R, lambda_D, sensor_noise, timing,
+        on_divergence.  Each is also an attribute for reading (``lambda_R`` resolved for the mode).
     dtype : numpy float dtype, default float64
     C_init : array (m, n) or batch_shape + (m, n), optional
         Explicit initial C; overrides ``c_init``.
@@ -90,10 +89,8 @@ class HomeokineticController:
         informational, not part of :meth:`get_state`).
     """
 
-    def __init__(self, n, m, batch_shape=(), *, eps_C=_P.eps_C, eps_D=_P.eps_D, c_init=_P.c_init,
-                 mode=_P.mode, model_input=_P.model_input, lambda_R=_P.lambda_R,
-                 lambda_D=_P.lambda_D, dtype=np.float64, C_init=None,
-                 sensor_noise=_P.sensor_noise, timing=_P.timing, on_divergence=_P.on_divergence):
+    def __init__(self, n, m, batch_shape=(), params: HomeokineticParams | None = None, *,
+                 dtype=np.float64, C_init=None):
         self.n = check_int("n", n, 1)
         self.m = check_int("m", m, 1)
         if isinstance(batch_shape, (int, np.integer)) and not isinstance(batch_shape, bool):
@@ -103,10 +100,11 @@ class HomeokineticController:
         except TypeError as exc:
             raise ValueError(f"batch_shape must be a tuple of integers >= 1, got {batch_shape!r}") from exc
         self.batch_shape = batch_shape
-        p = self.params = HomeokineticParams(
-            eps_C=eps_C, eps_D=eps_D, c_init=c_init, mode=mode, model_input=model_input,
-            lambda_R=lambda_R, lambda_D=lambda_D, sensor_noise=sensor_noise, timing=timing,
-            on_divergence=on_divergence)
+        if params is None:
+            params = HomeokineticParams()
+        if not isinstance(params, HomeokineticParams):
+            raise ValueError(f"params must be a HomeokineticParams, got {params!r}")
+        p = self.params = params  # validated when it was made
         self.eps_C, self.eps_D, self.c_init = p.eps_C, p.eps_D, p.c_init
         self.mode, self.model_input, self.timing = p.mode, p.model_input, p.timing
         self.lambda_D, self.sensor_noise, self.on_divergence = p.lambda_D, p.sensor_noise, p.on_divergence
@@ -216,18 +214,6 @@ class HomeokineticController:
         a = active[..., None]
         return (np.where(a[..., None], self.C + dC, self.C), np.where(a, self.C0 + dC0, self.C0),
                 np.where(a[..., None], self.D + dD, self.D), np.where(a, self.D0 + dD0, self.D0))
-
-    @classmethod
-    def from_params(cls, n, m, batch_shape=(), params: HomeokineticParams | None = None, *,
-                    dtype=np.float64, C_init=None) -> HomeokineticController:
-        """The controller of ``n`` sensors and ``m`` motors over ``batch_shape`` with ``params``
-        (default ``HomeokineticParams()``)."""
-        params = HomeokineticParams() if params is None else params
-        return cls(n, m, batch_shape, eps_C=params.eps_C, eps_D=params.eps_D, c_init=params.c_init,
-                   mode=params.mode, model_input=params.model_input, lambda_R=params.lambda_R,
-                   lambda_D=params.lambda_D, dtype=dtype, C_init=C_init,
-                   sensor_noise=params.sensor_noise, timing=params.timing,
-                   on_divergence=params.on_divergence)
 
     # ------------------------------------------------------------------------------------------
     def step(self, x, u_prev=None, learn=True, rng=None, noise=None):

@@ -97,7 +97,7 @@ class HomeokineticParams:
     """The homeokinetic controller's parameters, one line each: the single source of their defaults.
 
     The experiment configs (:class:`~hkrl_edu.experiments.PendulumConfig`, ``HexapodConfig``) build
-    one from their fields; :meth:`HomeokineticController.from_params` builds the controller from it.
+    one from their fields; ``HomeokineticController(n, m, batch_shape, params)`` takes it.
     Invalid values raise ``ValueError`` naming the field.
 
     Notes on the fields

@@ -464,30 +464,3 @@ def bias_update(chi, eta, g, gp, eps_C=EPS_C):
     """
     eps_C = rate("eps_C", eps_C)
     return -2.0 * eps_C * (chi * g * eta / gp)
-
-
-# --------------------------------------------------------------------------------------------------
-# names kept for code written before the controller moved to hk_controller.py
-
-#: The on-line controller's names, importable from here as before (``from hkrl_edu.homeokinesis
-#: import HomeokineticController`` in the notebooks and tests); they live in hk_controller.py and
-#: hk_params.py.
-_MOVED_TO_HK_CONTROLLER = (
-    "HomeokineticController", "HomeokineticParams", "DivergenceError", "DivergenceWarning",
-    "EXACT_C_BOUND", "TIMINGS", "g_prime_regularised", "ROBUST_Z_CLIP", "ROBUST_ETA_CLIP",
-    "ROBUST_NU_CLIP", "ROBUST_C_CLIP", "ROBUST_D_CLIP", "ROBUST_C0_CLIP", "ROBUST_D0_CLIP",
-    "ROBUST_LAMBDA_R",
-)
-
-
-def __getattr__(name):
-    """The names of :data:`_MOVED_TO_HK_CONTROLLER`, from hk_params or hk_controller (PEP 562).
-
-    hk_controller.py imports this module (the controller composes the equations), so it cannot be
-    imported at the top of this one; it is imported on the first use of one of these names.
-    """
-    if name in _MOVED_TO_HK_CONTROLLER:
-        from hkrl_edu import hk_controller, hk_params
-
-        return getattr(hk_params if hasattr(hk_params, name) else hk_controller, name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

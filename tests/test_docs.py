@@ -97,7 +97,7 @@ def _instances():
     """One instance of each class the notation table names attributes of."""
     from hkrl_edu.actor_critic import ActorCritic
     from hkrl_edu.experiments import HexapodConfig, PendulumConfig
-    from hkrl_edu.homeokinesis import HomeokineticController
+    from hkrl_edu.hk_controller import HomeokineticController
     from hkrl_edu.ngnet import Grid
     from hkrl_edu.pendulum import PendulumParams
 

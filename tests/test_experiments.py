@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from hkrl_edu import equations
+from hkrl_edu.actor_critic import ActorCriticParams
 from hkrl_edu.cli import main
 from hkrl_edu.experiments import (
     HexapodConfig,
@@ -22,6 +23,7 @@ from hkrl_edu.experiments import (
     run_pendulum,
 )
 from hkrl_edu.experiments.runner import _check_resume_config
+from hkrl_edu.hk_params import HomeokineticParams
 
 TINY = dict(experiments=3, trials=4, batch_size=2, trial_duration=2.0, checkpoint_steps=50)
 
@@ -133,8 +135,8 @@ def test_existing_results_are_not_overwritten(tmp_path):
     run_pendulum(cfg, tmp_path / "r", progress=False)
     with pytest.raises(ValueError, match="--resume"):
         run_pendulum(cfg, tmp_path / "r", progress=False)
-    with pytest.raises(ValueError, match="configuration differs"):
-        run_pendulum(_tiny(controllers=("rl",), experiments=1, trials=2), tmp_path / "r",
+    with pytest.raises(ValueError, match=r"configuration differs.*\['seed'\]"):
+        run_pendulum(_tiny(controllers=("rl",), experiments=1, trials=1, seed=1), tmp_path / "r",
                      resume=True, progress=False)
     run_pendulum(cfg, tmp_path / "r", force=True, progress=False)
     (tmp_path / "file").write_text("x")
@@ -144,12 +146,16 @@ def test_existing_results_are_not_overwritten(tmp_path):
 
 def test_config_rejects_bad_values():
     for kw, name in [({"experiments": 0}, "experiments"), ({"trials": -1}, "trials"),
-                     ({"controllers": ("xx",)}, "controllers"), ({"dt": 0.0}, "dt"),
+                     ({"controllers": ("xx",)}, "controllers"), ({"trial_duration": 0.0}, "trial_duration"),
                      ({"batch_size": 0}, "batch_size")]:
         with pytest.raises(ValueError, match=name):
             PendulumConfig(**kw)
     with pytest.raises(ValueError, match="runs"):
         HexapodConfig(runs=0)
+    with pytest.raises(ValueError, match="hk must be a HomeokineticParams"):
+        PendulumConfig(hk={"eps_C": 0.1})
+    with pytest.raises(ValueError, match="ac.dt must be 1 / "):
+        HexapodConfig(ac=ActorCriticParams(dt=0.03))
 
 
 # --- the CLI ----------------------------------------------------------------------------------
@@ -270,18 +276,45 @@ def test_both_learners_at_classroom_scale(tmp_path):
 
 def test_resume_accepts_a_field_added_later_at_its_default(tmp_path):
     """A run started before a config field existed resumes when that field keeps its default."""
-    import dataclasses
-
-
-    old = dataclasses.asdict(PendulumConfig())
-    del old["hk_timing"]
-    old["controllers"] = list(old["controllers"])
+    old = PendulumConfig().to_dict()
+    del old["hk"]["timing"]
     (tmp_path / "pendulum.config.json").write_text(json.dumps(old, sort_keys=True))
     _check_resume_config(tmp_path, "pendulum", PendulumConfig())
-    with pytest.raises(ValueError, match="hk_timing"):
-        _check_resume_config(tmp_path, "pendulum", PendulumConfig(hk_timing="paper"))
-    with pytest.raises(ValueError, match="eps_C"):
-        _check_resume_config(tmp_path, "pendulum", PendulumConfig(eps_C=0.5))
+    with pytest.raises(ValueError, match="hk.timing"):
+        _check_resume_config(tmp_path, "pendulum", PendulumConfig(hk=HomeokineticParams(timing="paper", eps_C=0.01)))
+    with pytest.raises(ValueError, match="hk.eps_C"):
+        _check_resume_config(tmp_path, "pendulum", PendulumConfig(hk=HomeokineticParams(eps_C=0.5)))
+
+
+def test_resume_reads_the_flat_keys_of_earlier_folders(tmp_path):
+    """A folder's flat config (before ac and hk were nested) is the same configuration: each flat
+    key maps to its nested field (control_hz to ac.dt; robust lambda_R = 1e-3 to None)."""
+    from hkrl_edu.experiments.config import FLAT_KEYS
+
+    flat = {"V0": 0.0, "V1": 0.3, "batch_size": 5, "c_init": 1.0, "checkpoint_trials": 5,
+            "control_hz": 50, "controllers": ["rl", "hk"], "eps_C": 0.1, "eps_D": 0.1,
+            "eta_A": 5.0, "eta_C": 1.0 / 12, "hk_mode": "robust", "hk_sensor_noise": 0.05,
+            "hk_timing": "lpz", "kappa": None, "knee_c": 0.02, "lambda_R": 0.001,
+            "model_input": "y", "n_grid": 15, "no_restart": False, "omega_max": 1.25 * np.pi,
+            "physics_hz": 200, "runs": 10, "seed": 0, "sigma0": 0.5, "tau": 1.0, "tau_n": 0.1,
+            "trial_duration": 20.0, "trials": 300, "width_factor": 1.0}
+    assert HexapodConfig.from_dict(flat) == HexapodConfig(runs=10, trials=300, physics_hz=200)
+    assert HexapodConfig.from_dict({**flat, "hk_mode": "exact"}).hk.lambda_R is None
+    assert HexapodConfig.from_dict({**flat, "lambda_R": 0.002}).hk.lambda_R == 0.002
+    assert HexapodConfig.from_dict({**flat, "control_hz": 100}).ac.dt == 0.01
+    assert set(FLAT_KEYS.values()) <= {f"{k}.{f}" for k in ("ac", "hk")
+                                       for f in HexapodConfig().to_dict()[k]}
+    (tmp_path / "hexapod.config.json").write_text(json.dumps(flat))
+    cfg = HexapodConfig(runs=10, trials=300, physics_hz=200)
+    _check_resume_config(tmp_path, "hexapod", cfg)  # the same run
+    with pytest.raises(ValueError, match="physics_hz"):
+        _check_resume_config(tmp_path, "hexapod", HexapodConfig(runs=10, trials=300))
+    with pytest.raises(ValueError, match="trials"):  # fewer trials than the run has: refused
+        _check_resume_config(tmp_path, "hexapod", HexapodConfig(runs=10, trials=200, physics_hz=200))
+    # more trials: the run goes on to them, and the folder's config says so from then on
+    _check_resume_config(tmp_path, "hexapod", HexapodConfig(runs=10, trials=4000, physics_hz=200))
+    assert HexapodConfig.from_dict(json.loads((tmp_path / "hexapod.config.json").read_text())) \
+        == HexapodConfig(runs=10, trials=4000, physics_hz=200)
 
 
 def _long_job(cfg, name, index, size, out):
@@ -369,7 +402,7 @@ def test_metadata_records_the_machines_of_a_resumed_run():
 
     from hkrl_edu.experiments import fig4 as ex
 
-    here = ex._machine()
+    here = ex.machine_info()
     assert here["cpu"] and isinstance(here["numpy_simd"], list)
     assert ex._machines_used({}) == [dict(here, platform=ex.platform.platform())]
     same = {"machines": [dict(here, platform="another kernel")]}
@@ -380,10 +413,6 @@ def test_metadata_records_the_machines_of_a_resumed_run():
     with pytest.warns(RuntimeWarning, match="another machine.*Some Xeon"):
         used = ex._machines_used(other)
     assert [m["cpu"] for m in used] == ["Some Xeon", here["cpu"]]
-    old = {"versions": {"platform": "p"}}  # metadata from before the machines were recorded
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
-        assert [m["cpu"] for m in ex._machines_used(old)] == ["unrecorded", here["cpu"]]
 
 
 # --- batch invariance: an experiment's numbers do not depend on the batch it shares ------------

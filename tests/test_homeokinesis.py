@@ -15,7 +15,7 @@ from hypothesis import strategies as st
 from hkrl_edu import hk_controller
 from hkrl_edu import homeokinesis as hk
 from hkrl_edu.hk_controller import HomeokineticController
-from hkrl_edu.hk_params import g_prime_regularised
+from hkrl_edu.hk_params import ROBUST_LAMBDA_R, HomeokineticParams, g_prime_regularised
 from hkrl_edu.homeokinesis import (
     bias_update,
     controller_update,
@@ -365,8 +365,7 @@ def test_update_after_x_t_plus_1_uses_x_t_and_z_t():
     """The C update made on seeing x_{t+1} uses xi_{t+1} = D u_t + D0 - x_{t+1} and x_t, z_t."""
     rng = _rng(13)
     n, m = 3, 2
-    c = HomeokineticController(n, m, mode="exact", eps_C=0.05, eps_D=0.1,
-                               C_init=_well_conditioned(rng, m, n, 0.5))
+    c = HomeokineticController(n, m, (), HomeokineticParams(mode="exact", eps_C=0.05, eps_D=0.1), C_init=_well_conditioned(rng, m, n, 0.5))
     x0, x1, x2 = (0.5 * rng.standard_normal(n) for _ in range(3))
     K0 = c.step(x0)
     C_t, C0_t, D_t, D0_t = c.C.copy(), c.C0.copy(), c.D.copy(), c.D0.copy()
@@ -405,8 +404,7 @@ def test_paper_timing_uses_x_t_minus_1_and_z_t_minus_1():
     rng = _rng(21)
     n, m = 3, 2
     eps_C, eps_D = 0.05, 0.1
-    c = HomeokineticController(n, m, mode="exact", eps_C=eps_C, eps_D=eps_D, timing="paper",
-                               C_init=_well_conditioned(rng, m, n, 0.5))
+    c = HomeokineticController(n, m, (), HomeokineticParams(mode="exact", eps_C=eps_C, eps_D=eps_D, timing="paper"), C_init=_well_conditioned(rng, m, n, 0.5))
     xs = [0.5 * rng.standard_normal(n) for _ in range(4)]
     us = [motor_command(0.1 * rng.standard_normal(m), 0.3 * rng.standard_normal(m), 0.7)
           for _ in range(3)]
@@ -465,7 +463,7 @@ def test_paper_timing_uses_x_t_minus_1_and_z_t_minus_1():
 def test_paper_timing_learns_nothing_in_the_first_two_steps_after_reset_history():
     rng = _rng(22)
     B = (4,)
-    c = HomeokineticController(2, 1, B, timing="paper")
+    c = HomeokineticController(2, 1, B, HomeokineticParams(timing="paper"))
     u = np.full(B + (1,), 0.2)
     for _ in range(3):
         c.step(rng.standard_normal(B + (2,)) * 0.3, u_prev=u)
@@ -497,7 +495,7 @@ def test_paper_timing_get_state_set_state_roundtrip_with_two_step_history():
     rng = _rng(23)
     B, n, m = (3,), 4, 3
     xs = rng.standard_normal((40,) + B + (n,)) * 0.3
-    a = HomeokineticController(n, m, B, timing="paper", sensor_noise=0.01)
+    a = HomeokineticController(n, m, B, HomeokineticParams(timing="paper", sensor_noise=0.01))
     noise_rng = _rng(98)
     u = np.zeros(B + (m,))
     for t in range(20):
@@ -510,7 +508,7 @@ def test_paper_timing_get_state_set_state_roundtrip_with_two_step_history():
     np.testing.assert_array_equal(state["x_prev2"], a.x_prev2)
     np.testing.assert_array_equal(state["z_prev2"], a.z_prev2)
     rng_state = noise_rng.bit_generator.state
-    b = HomeokineticController(n, m, B, timing="paper", sensor_noise=0.01)
+    b = HomeokineticController(n, m, B, HomeokineticParams(timing="paper", sensor_noise=0.01))
     b.set_state(state)
     rng_b = np.random.default_rng()
     rng_b.bit_generator.state = rng_state
@@ -540,7 +538,7 @@ def test_default_timing_is_lpz_and_its_state_is_unchanged():
     """The default keeps the one-step history and the state keys of before the option existed."""
     rng = _rng(24)
     a = HomeokineticController(3, 2, (2,))
-    b = HomeokineticController(3, 2, (2,), timing="lpz")
+    b = HomeokineticController(3, 2, (2,), HomeokineticParams(timing="lpz"))
     assert a.timing == "lpz" and not hasattr(a, "valid2")
     assert tuple(a.get_state()) == ("C", "C0", "D", "D0", "x_prev", "z_prev", "y_prev", "valid")
     u = np.zeros((2, 2))
@@ -556,7 +554,7 @@ def test_default_timing_is_lpz_and_its_state_is_unchanged():
 
 def test_model_input_y_feeds_the_previous_probe_to_the_model():
     rng = _rng(14)
-    c = HomeokineticController(2, 1, mode="exact", eps_C=0.0, eps_D=0.1, model_input="y")
+    c = HomeokineticController(2, 1, (), HomeokineticParams(mode="exact", eps_C=0.0, eps_D=0.1, model_input="y"))
     x0, x1 = rng.standard_normal(2) * 0.3, rng.standard_normal(2) * 0.3
     y0 = c.step(x0)
     c.step(x1, u_prev=np.array([123.0]))  # ignored with model_input="y"
@@ -603,14 +601,14 @@ def test_get_state_set_state_resume_bitwise():
     rng = _rng(16)
     B, n, m = (3,), 12, 12
     xs = rng.standard_normal((40,) + B + (n,)) * 0.3
-    a = HomeokineticController(n, m, B, sensor_noise=0.01)
+    a = HomeokineticController(n, m, B, HomeokineticParams(sensor_noise=0.01))
     noise_rng = _rng(99)
     u = np.zeros(B + (m,))
     for t in range(20):
         u = motor_command(0.0, a.step(xs[t], u_prev=u, rng=noise_rng), 1.0)
     state = a.get_state()
     rng_state = noise_rng.bit_generator.state
-    b = HomeokineticController(n, m, B, sensor_noise=0.01)
+    b = HomeokineticController(n, m, B, HomeokineticParams(sensor_noise=0.01))
     b.set_state(state)
     rng_b = np.random.default_rng()
     rng_b.bit_generator.state = rng_state
@@ -628,7 +626,7 @@ def test_get_state_set_state_resume_bitwise():
 
 def test_robust_mode_clips_updates_elementwise():
     rng = _rng(17)
-    c = HomeokineticController(4, 3, (5,), eps_C=10.0, eps_D=10.0)  # huge rates
+    c = HomeokineticController(4, 3, (5,), HomeokineticParams(eps_C=10.0, eps_D=10.0))  # huge rates
     c.step(rng.standard_normal((5, 4)))
     s0 = c.get_state()
     c.step(5 * rng.standard_normal((5, 4)), u_prev=rng.uniform(-1, 1, (5, 3)))
@@ -652,17 +650,17 @@ def test_more_motors_than_sensors_runs_in_robust_mode():
 
 
 def test_initialisation_and_lambda_defaults():
-    c = HomeokineticController(3, 2, (2,), c_init=0.4)
+    c = HomeokineticController(3, 2, (2,), HomeokineticParams(c_init=0.4))
     np.testing.assert_array_equal(c.C, np.broadcast_to(0.4 * np.eye(2, 3), (2, 2, 3)))
     np.testing.assert_array_equal(c.D, np.broadcast_to(np.eye(3, 2), (2, 3, 2)))
     assert not c.C0.any() and not c.D0.any() and not c.valid.any()
     assert c.lambda_R == 1e-3 and c.lambda_D == 1e-6
-    assert HomeokineticController(3, 2, mode="exact").lambda_R == 0.0
+    assert HomeokineticController(3, 2, (), HomeokineticParams(mode="exact")).lambda_R == 0.0
     c = HomeokineticController(2, 1, 7, C_init=[[0.0, 1.0]])
     assert c.batch_shape == (7,)
     np.testing.assert_array_equal(c.C[3], [[0.0, 1.0]])
     for n, m in [(2, 1), (4, 3)]:  # float32 stays float32 through learning, noise included
-        c32 = HomeokineticController(n, m, (2,), dtype=np.float32, sensor_noise=0.01)
+        c32 = HomeokineticController(n, m, (2,), HomeokineticParams(sensor_noise=0.01), dtype=np.float32)
         rng = _rng(0)
         u = np.zeros((2, m))
         for _ in range(3):
@@ -697,12 +695,15 @@ def test_initialisation_and_lambda_defaults():
     ],
 )
 def test_bad_constructor_arguments_raise(kwargs, match):
+    """The controller's own arguments are checked by it, the parameters by HomeokineticParams
+    (once, when it is made)."""
+    own = {k: kwargs.pop(k) for k in ("n", "m", "batch_shape", "dtype", "C_init") if k in kwargs}
     with pytest.raises(ValueError, match=match):
-        HomeokineticController(**kwargs)
+        HomeokineticController(**own, params=HomeokineticParams(**kwargs))
 
 
 def test_bad_step_arguments_raise():
-    c = HomeokineticController(2, 1, (3,), sensor_noise=0.1)
+    c = HomeokineticController(2, 1, (3,), HomeokineticParams(sensor_noise=0.1))
     with pytest.raises(ValueError, match=r"x must have shape \(3, 2\)"):
         c.step(np.zeros((3, 3)))
     with pytest.raises(ValueError, match=r"x must have shape \(3, 2\)"):
@@ -784,7 +785,7 @@ def test_hk_alone_swings_a_resting_pendulum():
     S, params = 8, PendulumParams()
     mgl = params.m * params.g * params.l
     state = np.stack([np.pi + 0.01 * rng.standard_normal(S), np.zeros(S)], axis=-1)
-    c = HomeokineticController(2, 1, (S,), eps_C=0.01, C_init=[[0.0, 1.0]], sensor_noise=0.001)
+    c = HomeokineticController(2, 1, (S,), HomeokineticParams(eps_C=0.01, sensor_noise=0.001), C_init=[[0.0, 1.0]])
     _, E = _run_hk_alone(c, state, 3000, rng)
     assert np.all(np.isfinite(E)) and np.all(np.isfinite(c.C))
     late = E[-500:].mean(axis=0)  # mean energy over 50-60 s; at rest E = -m g l = -9.8 J
@@ -795,7 +796,7 @@ def test_hk_alone_swings_a_resting_pendulum():
     # contrast (PENDULUM.md section 4): the same run from the default init C = (c_init, 0) = (1, 0)
     # stays at rest; the model sees u correlated with the angle only and never grows a velocity gain
     state = np.stack([np.pi + 0.01 * rng.standard_normal(S), np.zeros(S)], axis=-1)
-    c = HomeokineticController(2, 1, (S,), eps_C=0.01, sensor_noise=0.001)
+    c = HomeokineticController(2, 1, (S,), HomeokineticParams(eps_C=0.01, sensor_noise=0.001))
     state, E = _run_hk_alone(c, state, 3000, rng)
     assert np.max(np.abs(wrap_angle(state[:, 0] - np.pi))) < 0.1
     assert np.max(E) < -mgl + 0.5
@@ -806,7 +807,7 @@ def test_robust_mode_stays_bounded_on_a_12_dim_linear_system():
     rng = _rng(18)
     n = m = 12
     D_true = rng.standard_normal((n, m)) / np.sqrt(m)
-    c = HomeokineticController(n, m, eps_C=0.1, eps_D=0.1)
+    c = HomeokineticController(n, m, (), HomeokineticParams(eps_C=0.1, eps_D=0.1))
     x = np.zeros(n)
     u = None
     maxC = 0.0
@@ -837,55 +838,46 @@ def test_solve_helper_equals_numpy_solve_and_raises_on_singular():
     assert np.array_equal(_solve(A1, b1), b1 / A1[..., 0, :])
 
 
-def test_controller_names_are_still_importable_from_homeokinesis():
-    """The controller moved to hk_controller.py; the old import path gives the same objects."""
-    from hkrl_edu import hk_params
-    from hkrl_edu.homeokinesis import DivergenceError
-    from hkrl_edu.homeokinesis import HomeokineticController as Old
-
-    assert Old is HomeokineticController and DivergenceError is hk_params.DivergenceError
-
-    for name in hk._MOVED_TO_HK_CONTROLLER:
-        home = hk_params if hasattr(hk_params, name) else hk_controller
-        assert getattr(hk, name) is getattr(home, name), name
-    with pytest.raises(AttributeError, match="no_such_name"):
-        hk.no_such_name  # noqa: B018
-
-
 def test_homeokinetic_params_are_the_one_source_of_defaults():
-    """The controller's keyword defaults are HomeokineticParams' fields, and the equations' rate
-    defaults are the same constants."""
-    import dataclasses
+    """The controller takes one HomeokineticParams, kept as given, and the equations' rate
+    defaults are its defaults."""
     import inspect
 
-    from hkrl_edu.hk_controller import HomeokineticParams
-
-    sig = inspect.signature(HomeokineticController)
-    for f in dataclasses.fields(HomeokineticParams):
-        assert sig.parameters[f.name].default == f.default, f.name
     d = HomeokineticParams()
     for func, name, value in [(controller_update, "eps_C", d.eps_C), (bias_update, "eps_C", d.eps_C),
                               (model_update, "eps_D", d.eps_D), (motor_error, "lambda_D", d.lambda_D)]:
         assert inspect.signature(func).parameters[name].default == value, (func.__name__, name)
     p = HomeokineticParams(eps_C=0.03, mode="exact", timing="paper", sensor_noise=0.01)
-    c = HomeokineticController.from_params(3, 2, (4,), p)
-    assert c.params == p and (c.eps_C, c.mode, c.timing, c.sensor_noise) == (0.03, "exact", "paper", 0.01)
-    assert c.lambda_R == 0.0 and HomeokineticController(3, 2).lambda_R == hk.ROBUST_LAMBDA_R
+    c = HomeokineticController(3, 2, (4,), p)
+    assert c.params is p and (c.eps_C, c.mode, c.timing, c.sensor_noise) == (0.03, "exact", "paper", 0.01)
+    assert c.lambda_R == 0.0 and HomeokineticController(3, 2).lambda_R == ROBUST_LAMBDA_R
+    assert HomeokineticController(3, 2).params == HomeokineticParams()
+    with pytest.raises(ValueError, match="params must be a HomeokineticParams"):
+        HomeokineticController(3, 2, (4,), {"eps_C": 0.03})
     with pytest.raises(ValueError, match="eps_C"):
         HomeokineticParams(eps_C=-1.0)
 
 
 @pytest.mark.parametrize("task", ["pendulum", "hexapod"])
 def test_eps_C_travels_from_the_config_to_the_controller(task):
-    """Typed fields from the config to the learner: what the config says is what the controller
-    uses (and the actor-critic likewise)."""
-    from hkrl_edu.experiments import HexapodConfig, PendulumConfig
+    """The learners' parameter objects, from the config to the learner: what the config says is
+    what the controller and the actor-critic use, and --set hk.NAME / ac.NAME set them."""
+    from dataclasses import replace
 
-    cfg = (PendulumConfig if task == "pendulum" else HexapodConfig)(eps_C=0.037, eta_A=4.5,
-                                                                    hk_mode="exact")
+    from hkrl_edu.experiments import HexapodConfig, PendulumConfig, config_from_overrides
+
+    cls = PendulumConfig if task == "pendulum" else HexapodConfig
+    d = cls()
+    cfg = cls(hk=replace(d.hk, eps_C=0.037, mode="exact"), ac=replace(d.ac, eta_A=4.5))
     learner = cfg.learner("hk", 2)
-    assert learner.hk.eps_C == 0.037 and learner.hk.params.eps_C == 0.037
-    assert learner.hk.mode == "exact" and learner.hk.lambda_R == 0.0
+    assert learner.hk.params is cfg.hk and learner.ac.params is cfg.ac
+    assert learner.hk.eps_C == 0.037 and learner.hk.mode == "exact" and learner.hk.lambda_R == 0.0
     assert learner.ac.params.eta_A == 4.5
-    robust = (PendulumConfig if task == "pendulum" else HexapodConfig)(lambda_R=0.002)
+    robust = cls(hk=replace(d.hk, lambda_R=0.002))
     assert robust.learner("hk", 1).hk.lambda_R == 0.002
+    over = config_from_overrides(cls, d.to_dict(), ["hk.eps_C=0.05", "ac.eta_A=2"])
+    assert over.hk == replace(d.hk, eps_C=0.05) and over.ac == replace(d.ac, eta_A=2.0)
+    with pytest.raises(ValueError, match=r"unknown field 'eps_C' \(now hk.eps_C\)"):
+        config_from_overrides(cls, d.to_dict(), ["eps_C=0.05"])
+    with pytest.raises(ValueError, match="eps_C must be a finite number >= 0"):
+        config_from_overrides(cls, d.to_dict(), ["hk.eps_C=-1"])

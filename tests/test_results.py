@@ -24,8 +24,7 @@ def _committed(run: Path, task: str, shape: tuple):
 @pytest.mark.skipif(not (RUN / "pendulum.csv").exists(), reason="no committed Fig. 2 run")
 def test_fig2_summary_recomputes_from_csv_and_matches_docs():
     data, meta, doc = _committed(RUN, "pendulum", (50, 400))
-    cfg = PendulumConfig(**{k: (tuple(v) if isinstance(v, list) else v)
-                            for k, v in meta["config"].items()})
+    cfg = PendulumConfig.from_dict(meta["config"])
     summary = summarise_pendulum(data, cfg)
     assert json.loads(json.dumps(summary)) == meta["summary"]
     for c in ("rl", "hk"):

@@ -18,15 +18,14 @@ import numpy as np
 import pytest
 
 from hkrl_edu.actor_critic import ActorCritic, ActorCriticParams, command
-from hkrl_edu.homeokinesis import (
+from hkrl_edu.hk_controller import HomeokineticController
+from hkrl_edu.hk_params import (
     DivergenceError,
     DivergenceWarning,
-    HomeokineticController,
-    _sech2,
-    g_prime,
+    HomeokineticParams,
     g_prime_regularised,
-    motor_command,
 )
+from hkrl_edu.homeokinesis import _sech2, g_prime, motor_command
 from hkrl_edu.ngnet import Grid, features
 
 
@@ -103,7 +102,7 @@ def _hk_step(C, C0, D, D0, x_t, u_t, x_new, eps_C, eps_D, *, robust=True, z_clip
 def _controller_at(C, C0, D, D0, x_t, batch=(), mode="robust", eps_C=0.01, eps_D=0.1):
     """A controller whose history is x_t, z_t = C x_t + C0 (as if step(x_t) had just run)."""
     n, m = x_t.shape[-1], C0.shape[-1]
-    c = HomeokineticController(n, m, batch, mode=mode, eps_C=eps_C, eps_D=eps_D)
+    c = HomeokineticController(n, m, batch, HomeokineticParams(mode=mode, eps_C=eps_C, eps_D=eps_D))
     z = C @ x_t + C0
     c.set_state({"C": _tile(C, batch), "C0": _tile(C0, batch), "D": _tile(D, batch),
                  "D0": _tile(D0, batch), "x_prev": _tile(x_t, batch), "z_prev": _tile(z, batch),
@@ -275,7 +274,7 @@ def test_last_E_is_from_the_unclipped_nu():
 
 def test_robust_lambda_R_default_is_1e_minus_3():
     assert HomeokineticController(3, 3).lambda_R == 1e-3
-    assert HomeokineticController(3, 3, mode="exact").lambda_R == 0.0
+    assert HomeokineticController(3, 3, (), HomeokineticParams(mode="exact")).lambda_R == 0.0
 
 
 # ------------------------------------------------------------------------------------------------
@@ -294,7 +293,7 @@ def test_online_steps_apply_plus_delta_and_return_the_probe_of_the_updated_C(mod
     n, m, T = 4, 3, 8
     eps_C, eps_D = 0.05, 0.2
     C = np.eye(m, n) + 0.3 * rng.standard_normal((m, n)) / 2
-    c = HomeokineticController(n, m, mode=mode, eps_C=eps_C, eps_D=eps_D, C_init=C)
+    c = HomeokineticController(n, m, (), HomeokineticParams(mode=mode, eps_C=eps_C, eps_D=eps_D), C_init=C)
     C0, D, D0 = np.zeros(m), np.eye(n, m), np.zeros(n)
     xs = 0.6 * rng.standard_normal((T, n))
     As = 0.3 * rng.standard_normal((T, m))
@@ -403,8 +402,7 @@ def _measured_case(on_divergence, steps=40):
     rng = np.random.default_rng(0)
     n = m = 12
     C = np.eye(n) + 0.3 * rng.standard_normal((m, n))
-    c = HomeokineticController(n, m, mode="exact", eps_C=0.05, C_init=C,
-                               on_divergence=on_divergence)
+    c = HomeokineticController(n, m, (), HomeokineticParams(mode="exact", eps_C=0.05, on_divergence=on_divergence), C_init=C)
     D_true = rng.standard_normal((n, m)) / np.sqrt(m)
     x, u, maxC = np.zeros(n), None, []
     for _ in range(steps):
@@ -453,13 +451,13 @@ def test_exact_mode_divergence_raises_before_applying_the_update():
 
 def test_exact_mode_singular_loop_and_zero_response_are_reported():
     # m = 2: C of rank one, so R R^T is singular
-    c = HomeokineticController(2, 2, mode="exact", C_init=[[1.0, 1.0], [1.0, 1.0]])
+    c = HomeokineticController(2, 2, (), HomeokineticParams(mode="exact"), C_init=[[1.0, 1.0], [1.0, 1.0]])
     c.step(np.array([0.1, 0.1]))
     with pytest.raises(DivergenceError, match=r"at step 2: the loop matrix R R\^T \(R = C D\) is "
                                               r"singular"):
         c.step(np.array([0.2, 0.2]), u_prev=np.array([0.3, 0.3]))
     # m = 1, R = C D = 0: chi = eta / (g' R^2) is infinite, C not finite, named per row
-    c = HomeokineticController(2, 1, (3,), mode="exact", C_init=[[0.0, 1.0]], on_divergence="raise")
+    c = HomeokineticController(2, 1, (3,), HomeokineticParams(mode="exact", on_divergence="raise"), C_init=[[0.0, 1.0]])
     c.step(np.full((3, 2), 0.1))
     with np.errstate(all="ignore"):
         with pytest.raises(DivergenceError, match=r"at step 2: max\|C\| = nan \(not finite\) in rows "
@@ -467,12 +465,12 @@ def test_exact_mode_singular_loop_and_zero_response_are_reported():
             c.step(np.full((3, 2), 0.2), u_prev=np.full((3, 1), 0.3))
     np.testing.assert_array_equal(c.C, np.broadcast_to([[0.0, 1.0]], (3, 1, 2)))
     with pytest.raises(ValueError, match="on_divergence must be 'warn' or 'raise'"):
-        HomeokineticController(2, 1, on_divergence="ignore")
+        HomeokineticController(2, 1, (), HomeokineticParams(on_divergence="ignore"))
 
 
 def test_robust_mode_never_checks_divergence():
     """Robust mode has no bound check: even a C set far beyond 1e6 learns on without a warning."""
-    c = HomeokineticController(2, 2, C_init=1e7 * np.eye(2), on_divergence="raise")
+    c = HomeokineticController(2, 2, (), HomeokineticParams(on_divergence="raise"), C_init=1e7 * np.eye(2))
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         for t in range(3):

@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 import sys
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import ClassVar
 
@@ -20,13 +20,11 @@ from hkrl_edu.experiments.checkpoints import (
     read_row_checkpoints,
     restore_rows,
 )
+from hkrl_edu.experiments.config import RunConfig
 from hkrl_edu.experiments.runner import (
-    Scaled,
-    _check_controllers,
     _check_resume_config,
     _check_stop,
     _job_part,
-    _jsonable,
     _restart_part,
     _rng_state,
     _set_rng_state,
@@ -48,15 +46,19 @@ __all__ = ["SCALES", "PendulumConfig", "pendulum_job", "run_pendulum", "summaris
 
 
 @dataclass
-class PendulumConfig(Scaled):
-    """Fig. 2: pendulum swing-up.  Defaults: the paper's caption; Doya (2000) where it is silent."""
+class PendulumConfig(RunConfig):
+    """Fig. 2: pendulum swing-up.  Defaults: the paper's caption; Doya (2000) where it is silent.
+
+    The learners' parameters are ``ac`` (the paper's probe schedule and Doya's rates are
+    :class:`~hkrl_edu.actor_critic.ActorCriticParams`' defaults; ``ac.dt`` is the control step)
+    and ``hk`` (``eps_C = 0.01``, the paper's Fig. 2 caption; the rest
+    :class:`~hkrl_edu.hk_params.HomeokineticParams`' defaults).
+    """
 
     # -- scale --
     experiments: int = 50          #: independent experiments per controller (paper: 50)
     trials: int = 400              #: trials per experiment (paper: 400)
-    seed: int = 0                  #: root seed; experiment e uses SeedSequence(seed, spawn_key=(e,))
     batch_size: int = 50           #: experiments per vectorised job: speed only, not the results
-    controllers: tuple = ("rl", "hk")  #: which probes to run
     checkpoint_steps: int = 2000   #: control steps between checkpoints
     # -- task (paper Fig. 2 caption; Doya 2000) --
     m: float = 1.0                 #: pendulum mass (kg)
@@ -64,32 +66,14 @@ class PendulumConfig(Scaled):
     l: float = 1.0                 #: length (m)
     mu: float = 0.01               #: friction coefficient (N m s)
     u_max: float = 5.0             #: torque limit (N m), < m g l
-    dt: float = 0.02               #: control and learning time step (s)
-    trial_duration: float = 20.0   #: trial length (s)
     penalty_duration: float = 1.0  #: reward -1 for this long after over-rotation (s)
     theta_limit: float = 5 * np.pi  #: over-rotation threshold on the unwrapped angle (rad)
-    success_t_up: float = 10.0     #: a trial with t_up above this is a success (Doya 2000)
-    # -- actor-critic (paper; Doya's rates) --
-    tau: float = 1.0               #: discount time constant (s)
-    sigma0: float = 0.5            #: maximal probe strength
-    V0: float = -1.0               #: value at which the probe is full (paper: -1; Doya: 0)
-    V1: float = 1.0                #: value at which the probe vanishes
-    eta_A: float = 5.0             #: actor rate (Doya 2000; the paper gives none)
-    eta_C: float = 1.0             #: critic rate (Doya 2000; the paper gives none)
-    kappa: float | None = None     #: eligibility-trace time constant (s); None = TD(0), Eq. (12)
-    n_grid: int = 15               #: NGnet centres per dimension (15 x 15)
-    omega_max: float = 2 * np.pi   #: NGnet omega range [-omega_max, omega_max] (paper: 2 pi)
-    width_factor: float = 1.0      #: NGnet widths as a multiple of the grid spacing
-    tau_n: float = 0.1             #: correlation time of the coloured noise (s) (rl)
-    # -- homeokinetic probe (hk) --
-    eps_C: float = 0.01            #: controller rate (paper Fig. 2 caption)
-    eps_D: float = 0.1             #: model rate (not in the paper; LpzRobots' default)
-    c_init: float = 1.0            #: C = c_init on the angle channel (LpzRobots NStep)
-    hk_mode: str = "robust"        #: "robust" (LpzRobots safeguards) or "exact"
-    model_input: str = "u"         #: "u" (Eq. 7: executed command) or "y" (probe K(x), Fig. 1)
-    lambda_R: float = 1e-3         #: regularisation of (R R^T + lambda I)^-1 (robust)
-    hk_omega_scale: float = 2 * np.pi  #: the HK sees omega / hk_omega_scale
-    hk_timing: str = "lpz"         #: dC time indices: "lpz" (g, g', x at z_t) or "paper" (at z_{t-1})
+    success_t_up: float = 10.0     #: a trial with t_up above this is a success (s; Doya 2000)
+    hk_omega_scale: float = 2 * np.pi  #: the homeokinetic probe sees omega / hk_omega_scale (rad/s)
+    # -- the learners --
+    ac: ActorCriticParams = field(default_factory=ActorCriticParams)  #: the actor-critic's
+    hk: HomeokineticParams = field(
+        default_factory=lambda: HomeokineticParams(eps_C=0.01))  #: the probe's; eps_C of Fig. 2
 
     #: the presets: the paper's protocol (the defaults) and the classroom's 10 experiments x 60
     #: trials, RL's fast rise and the combined controller's slow start (about a minute on 2 cores)
@@ -98,15 +82,16 @@ class PendulumConfig(Scaled):
     def __post_init__(self):
         from hkrl_edu._validate import check_int, check_positive
 
-        for name in ("experiments", "trials", "batch_size", "checkpoint_steps", "n_grid"):
-            check_int(name, getattr(self, name), lo=2 if name == "n_grid" else 1)
-        check_int("seed", self.seed, lo=0)
-        for name in ("m", "g", "l", "u_max", "dt", "trial_duration", "tau", "eta_C", "tau_n",
-                     "omega_max", "width_factor", "theta_limit", "hk_omega_scale"):
+        super().__post_init__()
+        for name in ("experiments", "checkpoint_steps"):
+            check_int(name, getattr(self, name), lo=1)
+        for name in ("m", "g", "l", "u_max", "theta_limit", "hk_omega_scale"):
             check_positive(name, getattr(self, name))
-        self.controllers = _check_controllers(self.controllers)
-        if self.hk_timing not in ("lpz", "paper"):
-            raise ValueError(f"hk_timing must be 'lpz' or 'paper', got {self.hk_timing!r}")
+
+    @property
+    def dt(self) -> float:
+        """The control and learning step (s): ``ac.dt``."""
+        return self.ac.dt
 
     # -- builders --
     def params(self):
@@ -119,14 +104,8 @@ class PendulumConfig(Scaled):
         if seeds is None:
             seeds = [row_seed(self.seed, e, CONTROLLERS.index(controller)) for e in range(batch)]
         grid = Grid.pendulum(self.n_grid, self.omega_max, self.width_factor)
-        ac = ActorCriticParams(dt=self.dt, tau=self.tau, eta_A=self.eta_A, eta_C=self.eta_C,
-                               sigma0=self.sigma0, V0=self.V0, V1=self.V1, kappa=self.kappa)
-        hk = HomeokineticParams(eps_C=self.eps_C, eps_D=self.eps_D, c_init=self.c_init,
-                                mode=self.hk_mode, model_input=self.model_input,
-                                lambda_R=self.lambda_R if self.hk_mode == "robust" else None,
-                                timing=self.hk_timing)
-        return Learner(controller, grid, PendulumSensors(self.hk_omega_scale), batch, ac=ac,
-                       tau_n=self.tau_n, hk=hk, seeds=seeds)
+        return Learner(controller, grid, PendulumSensors(self.hk_omega_scale), batch, ac=self.ac,
+                       tau_n=self.tau_n, hk=self.hk, seeds=seeds)
 
     def batch_env(self, start: int, size: int):
         """Experiments ``start .. start + size - 1`` as one batched env; experiment e's start
@@ -229,7 +208,7 @@ def run_pendulum(cfg: PendulumConfig, out, *, executor=None, workers: int = 1,
     csv_path = merge_parts(out, "pendulum", PENDULUM_HEADER, jobs)
     wall = prev_wall + time.time() - t0
     summary = summarise_pendulum(load_csv(csv_path), cfg)
-    meta = {"task": "pendulum", "config": _jsonable(asdict(cfg)), "seed": cfg.seed,
+    meta = {"task": "pendulum", "config": cfg.to_dict(), "seed": cfg.seed,
             "versions": _versions(), "wall_time_s": wall, "workers": workers,
             "summary": summary, "command": " ".join(sys.argv)}
     atomic_write(meta_path, json.dumps(meta, indent=2).encode())
@@ -265,5 +244,5 @@ def summarise_pendulum(data: dict, cfg: PendulumConfig) -> dict:
     return out
 
 
-#: The presets of PendulumConfig (:class:`~hkrl_edu.experiments.runner.Scaled`).
+#: The presets of PendulumConfig (:meth:`~hkrl_edu.experiments.config.RunConfig.at_scale`).
 SCALES = PendulumConfig.SCALES

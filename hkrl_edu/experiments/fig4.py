@@ -6,7 +6,7 @@ import json
 import platform
 import sys
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import ClassVar
 
@@ -21,19 +21,17 @@ from hkrl_edu.experiments.checkpoints import (
     read_row_checkpoints,
     restore_rows,
 )
+from hkrl_edu.experiments.config import RunConfig
 from hkrl_edu.experiments.runner import (
-    Scaled,
-    _check_controllers,
     _check_resume_config,
     _check_stop,
     _job_part,
-    _jsonable,
-    _machine,
     _restart_part,
     _versions,
     atomic_write,
     batch_ranges,
     load_csv,
+    machine_info,
     merge_parts,
     prepare_out,
     run_jobs,
@@ -48,45 +46,32 @@ __all__ = ["SCALES", "HexapodConfig", "hexapod_job", "run_hexapod", "summarise_h
 
 
 @dataclass
-class HexapodConfig(Scaled):
+class HexapodConfig(RunConfig):
     """Fig. 4: hexapod walking.  Defaults: the paper where it speaks (4000 trials x 3 runs, 20 s
-    trials, eps_C = 0.1, 15 x 15 per-axis NGnets); our measured choices where it is silent."""
+    trials, eps_C = 0.1, 15 x 15 per-axis NGnets); our measured choices where it is silent.
+
+    The learners' parameters: ``ac`` with the value scale of walking (V0 = 0 standing still,
+    V1 = 0.3 about the tripod gait's speed) and the critic rate per axis NGnet (1/12: the
+    additive critic sums 12 nets); ``ac.dt`` is the control step, 1 / 50 Hz.  ``hk`` feeds the
+    model the probe (``model_input = "y"``, Fig. 1) and adds sensor noise 0.05: the standing robot
+    is a fixed point that a noise-free controller never leaves.
+    """
 
     # -- scale --
     runs: int = 3                  #: independent runs per controller (paper: 3)
     trials: int = 4000             #: trials per run (paper: 4000)
-    seed: int = 0                  #: root seed; trial k of run r starts from SeedSequence(seed, (r, k))
-    controllers: tuple = ("rl", "hk")  #: which probes to run
     batch_size: int = 5            #: runs per job, one batched learner: speed only, not the results
     checkpoint_trials: int = 5     #: trials between checkpoints
     no_restart: bool = False       #: one continuous run: the robot is never reset between trials
     # -- task --
-    trial_duration: float = 20.0   #: trial length (s), paper
     physics_hz: int = 100          #: physics rate (Hz): LpzRobots' 10 ms step, 2 substeps per control step
-    control_hz: int = 50           #: control and learning rate (Hz), dt = 0.02 s as for the pendulum
     knee_c: float = 0.02           #: knee damping (N m s/rad), the env's default; a variant's knob
-    # -- actor-critic --
-    tau: float = 1.0               #: discount time constant (s)
-    sigma0: float = 0.5            #: maximal probe strength (as the pendulum)
-    V0: float = 0.0                #: value (m/s x s) at which the probe is full: standing still
-    V1: float = 0.3                #: value at which the probe vanishes: about the tripod gait's speed
-    eta_A: float = 5.0             #: actor rate (as the pendulum)
-    eta_C: float = 1.0 / 12        #: critic rate per axis NGnet (the additive critic sums 12 nets)
-    kappa: float | None = None     #: eligibility-trace time constant (s); None = TD(0)
-    n_grid: int = 15               #: NGnet centres per dimension (15 x 15 per axis, paper)
-    omega_max: float = 1.25 * np.pi  #: NGnet omega range [-5 pi/4, 5 pi/4] (paper)
-    width_factor: float = 1.0      #: NGnet widths as a multiple of the grid spacing
-    tau_n: float = 0.1             #: correlation time of the coloured noise (s) (rl)
-    # -- homeokinetic probe (hk), n = m = 12 --
-    eps_C: float = 0.1             #: controller rate (paper, Fig. 4 caption)
-    eps_D: float = 0.1             #: model rate (not in the paper; LpzRobots' default)
-    c_init: float = 1.0            #: C = c_init I (LpzRobots NStep)
-    hk_mode: str = "robust"        #: "robust" (LpzRobots safeguards) or "exact"
-    model_input: str = "y"         #: "y" (the probe K(x), Fig. 1): the model then sees sigma
-    lambda_R: float = 1e-3         #: regularisation of (R R^T + lambda I)^-1 (robust)
-    hk_sensor_noise: float = 0.05  #: std of noise on the HK's sensors; the standing robot is a
-                                   #: fixed point that a noise-free controller never leaves
-    hk_timing: str = "lpz"         #: dC time indices: "lpz" (g, g', x at z_t) or "paper" (at z_{t-1})
+    omega_max: float = 1.25 * np.pi  #: NGnet omega range [-5 pi/4, 5 pi/4] (rad/s; paper)
+    # -- the learners --
+    ac: ActorCriticParams = field(default_factory=lambda: ActorCriticParams(
+        V0=0.0, V1=0.3, eta_C=1.0 / 12))  #: the actor-critic's; the control step is ac.dt
+    hk: HomeokineticParams = field(default_factory=lambda: HomeokineticParams(
+        model_input="y", sensor_noise=0.05))  #: the probe's, n = m = 12
 
     #: the presets: the paper's protocol (the defaults) and the classroom's 2 runs x 50 trials of
     #: 10 s, the first trials only: rl ahead in every seed of the classroom study, as in every
@@ -95,18 +80,19 @@ class HexapodConfig(Scaled):
                               "classroom": dict(runs=2, trials=50, trial_duration=10.0)}
 
     def __post_init__(self):
-        from hkrl_edu._validate import check_int, check_positive
+        from hkrl_edu._validate import check_int
 
-        for name in ("runs", "trials", "batch_size", "checkpoint_trials", "physics_hz",
-                     "control_hz"):
+        super().__post_init__()
+        for name in ("runs", "checkpoint_trials", "physics_hz"):
             check_int(name, getattr(self, name), lo=1)
-        check_int("seed", self.seed, lo=0)
-        check_int("n_grid", self.n_grid, lo=2)
-        for name in ("trial_duration", "tau", "eta_C", "tau_n", "omega_max", "width_factor"):
-            check_positive(name, getattr(self, name))
-        self.controllers = _check_controllers(self.controllers)
-        if self.hk_timing not in ("lpz", "paper"):
-            raise ValueError(f"hk_timing must be 'lpz' or 'paper', got {self.hk_timing!r}")
+        hz = 1.0 / self.ac.dt
+        if abs(hz - round(hz)) > 1e-9 * hz:
+            raise ValueError(f"ac.dt must be 1 / (a whole control rate in Hz), got {self.ac.dt}")
+
+    @property
+    def control_hz(self) -> int:
+        """The control and learning rate (Hz): 1 / ``ac.dt``."""
+        return int(round(1.0 / self.ac.dt))
 
     def learner(self, controller: str, batch: int = 1, seeds=None) -> Learner:
         """The learners of ``batch`` runs; ``seeds`` their streams (row_seed of runs 0.. by default)."""
@@ -114,17 +100,10 @@ class HexapodConfig(Scaled):
         from hkrl_edu.hexapod import AXIS_LIMITS
 
         grid = Grid.hexapod(AXIS_LIMITS, self.n_grid, self.omega_max, self.width_factor)
-        ac = ActorCriticParams(dt=1.0 / self.control_hz, tau=self.tau, eta_A=self.eta_A,
-                               eta_C=self.eta_C, sigma0=self.sigma0, V0=self.V0, V1=self.V1,
-                               kappa=self.kappa)
-        hk = HomeokineticParams(eps_C=self.eps_C, eps_D=self.eps_D, c_init=self.c_init,
-                                mode=self.hk_mode, model_input=self.model_input,
-                                lambda_R=self.lambda_R if self.hk_mode == "robust" else None,
-                                sensor_noise=self.hk_sensor_noise, timing=self.hk_timing)
         if seeds is None:
             seeds = [row_seed(self.seed, r, CONTROLLERS.index(controller)) for r in range(batch)]
-        return Learner(controller, grid, HexapodSensors(AXIS_LIMITS), batch, ac=ac,
-                       tau_n=self.tau_n, hk=hk, seeds=seeds)
+        return Learner(controller, grid, HexapodSensors(AXIS_LIMITS), batch, ac=self.ac,
+                       tau_n=self.tau_n, hk=self.hk, seeds=seeds)
 
     def env(self):
         from hkrl_edu.hexapod import HexapodEnv
@@ -273,7 +252,7 @@ def run_hexapod(cfg: HexapodConfig, out, *, executor=None, workers: int = 1, res
             return
         last[0] = now
         meta = json.loads(meta_path.read_text()) if meta_path.exists() else {}
-        meta.update({"task": "hexapod", "config": _jsonable(asdict(cfg)),
+        meta.update({"task": "hexapod", "config": cfg.to_dict(),
                      "seed": cfg.seed, "versions": _versions(),
                      "wall_time_s": prev_wall + now - t0, "workers": workers,
                      "machines": machines, "command": " ".join(sys.argv)})
@@ -310,15 +289,11 @@ def _machines_used(prev: dict) -> list:
     session's differs from the last one's (the run goes on validly, but not bitwise as it would
     have on the first machine)."""
     machines = list(prev.get("machines") or [])
-    if not machines and "versions" in prev:  # metadata written before machines were recorded
-        v = prev["versions"]
-        machines = [{"cpu": v.get("cpu", "unrecorded"), "numpy_simd": v.get("numpy_simd"),
-                     "platform": v.get("platform")}]
-    here = dict(_machine(), platform=platform.platform())
+    here = dict(machine_info(), platform=platform.platform())
     key = ("cpu", "numpy_simd")  # not the platform string: a kernel update changes no result
     last = machines[-1] if machines else None
     changed = last is None or any(last.get(k) != here[k] for k in key)
-    if changed and last is not None and last.get("cpu") != "unrecorded":
+    if changed and last is not None:
         import warnings
 
         warnings.warn(f"resuming on another machine ({here['cpu']}, numpy SIMD "
@@ -358,5 +333,5 @@ def summarise_hexapod(data: dict) -> dict:
     return out
 
 
-#: The presets of HexapodConfig (:class:`~hkrl_edu.experiments.runner.Scaled`).
+#: The presets of HexapodConfig (:meth:`~hkrl_edu.experiments.config.RunConfig.at_scale`).
 SCALES = HexapodConfig.SCALES

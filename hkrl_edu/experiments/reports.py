@@ -230,9 +230,7 @@ def load_learner(ckpt):
     ``hexapod.config.json``.
     """
     ckpt = Path(ckpt)
-    fields = json.loads((ckpt.parent.parent / "hexapod.config.json").read_text())
-    fields["controllers"] = tuple(fields["controllers"])
-    cfg = HexapodConfig(**fields)
+    cfg = HexapodConfig.from_dict(json.loads((ckpt.parent.parent / "hexapod.config.json").read_text()))
     controller = ckpt.stem.split("_", 1)[0]
     _, row = next(iter(checkpoint_rows(ckpt).items()))
     learner = cfg.learner(controller)

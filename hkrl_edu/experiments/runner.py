@@ -22,7 +22,6 @@ wrote it, and continues; the result is bitwise the same as an uninterrupted run 
 from __future__ import annotations
 
 import concurrent.futures as cf
-import dataclasses
 import json
 import os
 import platform
@@ -30,73 +29,10 @@ import shutil
 import sys
 import threading
 from pathlib import Path
-from typing import ClassVar
 
 import numpy as np
 
 from hkrl_edu.agents import CONTROLLERS
-
-
-def _check_controllers(controllers) -> tuple:
-    controllers = tuple(controllers)
-    for c in controllers:
-        if c not in CONTROLLERS:
-            raise ValueError(f"controllers must be drawn from {CONTROLLERS}, got {c!r}")
-    if not controllers:
-        raise ValueError("controllers must name at least one of 'rl', 'hk'")
-    return controllers
-
-
-
-class Scaled:
-    """Mixin of the config dataclasses: the named presets ``SCALES`` of a config class.
-
-    ``SCALES["paper"]`` is empty (the dataclass's defaults are the paper's protocol); the other
-    entries override fields (shared/DESIGN.md, "Scales"). The CLI's ``--scale``, the quickstart,
-    the notebooks and the tests build their configs with :meth:`at_scale`.
-    """
-
-    SCALES: ClassVar[dict] = {"paper": {}}
-
-    @classmethod
-    def at_scale(cls, scale: str = "paper", **overrides):
-        """The named preset ``scale``, with any field overridden."""
-        if scale not in cls.SCALES:
-            raise ValueError(f"scale must be one of {sorted(cls.SCALES)}, got {scale!r}")
-        return cls(**{**cls.SCALES[scale], **overrides})
-
-
-def config_from_overrides(cls, base: dict, overrides: list[str]):
-    """Build a config dataclass from keyword values and ``FIELD=VALUE`` strings (CLI ``--set``)."""
-    fields = {f.name: f for f in dataclasses.fields(cls)}
-    kw = dict(base)
-    for item in overrides:
-        if "=" not in item:
-            raise ValueError(f"--set expects FIELD=VALUE, got {item!r}")
-        key, text = item.split("=", 1)
-        if key not in fields:
-            raise ValueError(f"--set: unknown field {key!r}; fields are {sorted(fields)}")
-        default = fields[key].default
-        kind = type(default).__name__ if default is not None else "float or None"
-        try:
-            if text.lower() == "none":
-                kw[key] = None
-            elif isinstance(default, bool):
-                if text.lower() not in ("1", "true", "yes", "0", "false", "no"):
-                    raise ValueError(text)
-                kw[key] = text.lower() in ("1", "true", "yes")
-            elif isinstance(default, int):
-                kw[key] = int(text)
-            elif isinstance(default, float) or default is None:
-                kw[key] = float(text)
-            elif isinstance(default, tuple):
-                kw[key] = tuple(t for t in text.split(",") if t)
-            else:
-                kw[key] = text
-        except ValueError:
-            raise ValueError(f"--set {key}: expected a value of type {kind} "
-                             f"(default {default!r}), got {text!r}") from None
-    return cls(**kw)
 
 
 # ==============================================================================================
@@ -171,33 +107,41 @@ _SPEED_ONLY = ("batch_size",)
 
 
 def _check_resume_config(out: Path, task: str, cfg) -> None:
-    """Refuse to resume with another configuration.
+    """Refuse to resume with another configuration; write it when the folder has none.
 
-    A field added to the config class since the run started is accepted when it has its default
-    value (the default keeps the old behaviour), so runs resume across package versions.
+    The folder's ``<task>.config.json`` may be nested or hold the flat keys of earlier runs
+    (:meth:`~hkrl_edu.experiments.config.RunConfig.from_dict` reads both); a field added to the
+    config class since the run started takes its default (which keeps the old behaviour), so runs
+    resume across package versions. ``trials`` may grow: the rows go on from their last trial, as
+    if the run had been started with the larger number (the folder's file is then rewritten).
     """
     path = out / f"{task}.config.json"
-    mine = _jsonable(dataclasses.asdict(cfg))
+    mine = cfg.to_dict()
     if not path.exists():
         atomic_write(path, json.dumps(mine, sort_keys=True).encode())
         return
-    theirs = json.loads(path.read_text())
-    defaults = {f.name: _jsonable(f.default) for f in dataclasses.fields(cfg)}
-    differ = sorted(k for k in set(mine) | set(theirs) if k not in _SPEED_ONLY
-                    and (theirs[k] if k in theirs else defaults.get(k)) != mine.get(k, object()))
+    theirs = type(cfg).from_dict(json.loads(path.read_text())).to_dict()
+    differ = _differ(theirs, mine, skip=_SPEED_ONLY + ("trials",))
+    if mine["trials"] < theirs["trials"]:
+        differ.append("trials")
     if differ:
         raise ValueError(f"--resume: the configuration differs from the one in {path} "
                          f"(fields {differ}); use the same options, or --force to start again")
+    if mine["trials"] > theirs["trials"]:
+        atomic_write(path, json.dumps(mine, sort_keys=True).encode())
 
 
-def _jsonable(obj):
-    if isinstance(obj, dict):
-        return {k: _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_jsonable(v) for v in obj]
-    if isinstance(obj, (np.floating, np.integer)):
-        return obj.item()
-    return obj
+def _differ(a: dict, b: dict, skip=(), prefix: str = "") -> list:
+    """The (dotted) keys whose values differ between two nested dicts."""
+    out = []
+    for k in sorted(set(a) | set(b)):
+        if k in skip:
+            continue
+        if isinstance(a.get(k), dict) and isinstance(b.get(k), dict):
+            out += _differ(a[k], b[k], prefix=f"{prefix}{k}.")
+        elif a.get(k, object()) != b.get(k, object()):
+            out.append(prefix + k)
+    return out
 
 
 def _versions() -> dict:
@@ -241,9 +185,6 @@ def machine_info() -> dict:
     except (TypeError, KeyError):  # pragma: no cover - an older numpy: not recorded
         simd = []
     return {"cpu": cpu, "numpy_simd": simd}
-
-
-_machine = machine_info  # the name fig4.py imports
 
 
 def _count_rows(path: Path) -> int:

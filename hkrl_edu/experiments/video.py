@@ -25,7 +25,6 @@ homeokinetic probe's motion depends more on its ongoing learning.
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import os
 from pathlib import Path
@@ -77,11 +76,8 @@ def load_checkpoint(path: str | os.PathLike, task: str):
         raise ValueError(f"checkpoint must lie in RESULTS/parts/ of a {task} run, with "
                          f"RESULTS/{task}.config.json; {str(cfg_path)!r} does not exist "
                          f"(got checkpoint {str(path)!r})")
-    cls = classes[task]
-    known = {f.name for f in dataclasses.fields(cls)}
-    fields = {k: v for k, v in json.loads(cfg_path.read_text()).items() if k in known}
-    fields["controllers"] = tuple(fields.get("controllers", CONTROLLERS))
-    return cls(**fields), controller, checkpoint_rows(path)
+    cfg = classes[task].from_dict(json.loads(cfg_path.read_text()))  # nested or flat keys
+    return cfg, controller, checkpoint_rows(path)
 
 
 def _row(rows: dict, index: int | None, name: str, path) -> tuple:

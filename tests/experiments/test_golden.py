@@ -44,3 +44,15 @@ def test_resume_of_a_checkpoint_written_by_the_reference_code(tmp_path):
              "--resume"])
     _same(out, f"hexapod_{INTERRUPTED_HZ}hz", "hexapod")
 
+
+
+def test_a_run_resumed_with_more_trials_continues_bitwise(tmp_path):
+    """A finished 2-trial run resumed with --trials 3 equals the 3-trial run: its rows end at
+    a trial boundary with the next trial's first command chosen, so going on is exact (the way
+    a long run is extended)."""
+    out = tmp_path / "out"
+    args = [a if a != "3" else "2" for a in HEXAPOD_ARGS]  # --trials 2
+    run_cli(["hexapod", *args, "--set", f"physics_hz={INTERRUPTED_HZ}", "--out", str(out)])
+    run_cli(["hexapod", *HEXAPOD_ARGS, "--set", f"physics_hz={INTERRUPTED_HZ}", "--out", str(out),
+             "--resume"])
+    _same(out, f"hexapod_{INTERRUPTED_HZ}hz", "hexapod")
