@@ -19,7 +19,6 @@ from hkrl_edu.pendulum import (
     _DEFAULT_PARAMS,
     PENALTY_DURATION,
     THETA_LIMIT,
-    UP_ANGLE,
     PendulumParams,
     _check_params,
     swing_up_rule,
