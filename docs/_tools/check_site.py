@@ -225,6 +225,7 @@ def main(argv: list[str] | None = None) -> int:
     shots = site / "_screenshots"
     t0 = time.monotonic()
     problems: list[str] = []
+    failed_pages = 0
     links: set[str] = set()
     profile = Path(tempfile.mkdtemp(prefix="hkrl_site_chromium_"))
     try:
@@ -235,8 +236,10 @@ def main(argv: list[str] | None = None) -> int:
                 status = "ok" if not page_problems else f"{len(page_problems)} problem(s)"
                 print(f"{path}: {status}; screenshot {shots / f'{name}.png'}")
                 problems += page_problems
+                failed_pages += bool(page_problems)
                 links |= page_links
-            problems += check_links(links)
+            link_problems = check_links(links)
+            problems += link_problems
     finally:
         shutil.rmtree(profile, ignore_errors=True)
     print(f"{len(PAGES)} pages, {len(links)} internal links checked in "
@@ -247,6 +250,8 @@ def main(argv: list[str] | None = None) -> int:
     for p in problems:
         print(f"FAIL {p}")
     (site / "_screenshots" / "problems.json").write_text(json.dumps(problems, indent=1))
+    failed = failed_pages + bool(link_problems)  # each page is one check, the links one more
+    print(f"site: {len(PAGES) + 1 - failed} passed, {failed} failed")
     return 1 if problems else 0
 
 
