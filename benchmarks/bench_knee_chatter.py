@@ -21,9 +21,7 @@ import datetime as _dt
 from pathlib import Path
 
 import numpy as np
-from bench_hexapod import _actions, machine, splice_section
-
-from hkrl_edu.hexapod import HexapodEnv
+from bench_hexapod import RecordingEnv, _actions, lag1, machine, splice_section
 
 ROOT = Path(__file__).resolve().parent.parent
 DOC = ROOT / "docs" / "benchmarks_hexapod.md"
@@ -32,23 +30,8 @@ SETTINGS = (("200 Hz, c 0.02", dict(physics_hz=200)), ("100 Hz, c 0.02", dict(ph
             ("100 Hz, c 0.01", dict(physics_hz=100, knee_c=0.01)))
 
 
-class _RecordingEnv(HexapodEnv):
-    """The env, recording the six knee velocities after every physics step (bitwise the same
-    motion: one ``_simulate(n)`` is ``n`` calls of ``_simulate(1)``)."""
-
-    def _simulate(self, nsteps: int) -> None:
-        for _ in range(nsteps):
-            super()._simulate(1)
-            self.knee_v.append([s[1] for s in self._knee_state])
-
-
-def lag1(x: np.ndarray) -> float:
-    """Mean over columns of the lag-1 correlation of ``x`` (steps, columns)."""
-    return float(np.mean([np.corrcoef(x[:-1, j], x[1:, j])[0, 1] for j in range(x.shape[1])]))
-
-
 def chatter(kind: str, seed: int, **env_kw) -> dict:
-    env = _RecordingEnv(**env_kw)
+    env = RecordingEnv(**env_kw)
     try:
         env.reset(seed=seed)
         env.knee_v = []
