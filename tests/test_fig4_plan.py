@@ -150,3 +150,36 @@ def test_step_converged_both_criteria():
     assert not step_converged(fine / 1.03, fine)["converged"]
     with pytest.raises(ValueError, match="paired"):
         step_converged(fine[:5], fine)
+
+
+def test_claim_table_of_the_100_hz_run_is_what_its_csv_gives():
+    """docs/results.md, "the paper's claims, run by run": the 100 Hz run's column."""
+    from conftest import ROOT
+
+    from hkrl_edu.experiments import load_csv
+
+    csv = ROOT / "results" / "fig4" / "hexapod.csv"
+    if not csv.exists():
+        csv = ROOT / "results" / "variants" / "hexapod" / "10runs_100hz" / "hexapod.csv"
+    r = fig4_claim(load_csv(csv))
+    A, B, room = (r["windows"][k] for k in ("A", "B", "classroom"))
+    doc = (ROOT / "docs" / "results.md").read_text(encoding="utf-8")
+    table = doc[doc.index("## Fig. 4: the paper's claims, run by run"):
+                doc.index("## Fig. 4, the whole claim: analysis plan")]
+    row = {line.split("|")[1].strip(): line for line in table.splitlines() if line.startswith("| ")}
+    end = row["ordering at the end"]
+    assert f"U = {B['mann_whitney']['U']:.0f}, p = {B['mann_whitney']['p']:.4f}" in end
+    assert f"(Holm {r['holm']['B']['p_adj']:.3f})" in end
+    assert f"Welch p = {B['welch']['p']:.2f}" in end
+    assert f"permutation p = {B['permutation']['p']:.3f}" in end
+    assert f"{B['mean']['hk']:.3f} against {B['mean']['rl']:.3f}" in end
+    assert f"medians {B['median']['hk']:.3f} against {B['median']['rl']:.3f}" in end
+    thr = row["ahead throughout"]
+    assert f"U = {A['mann_whitney']['U']:.0f}, p = {A['mann_whitney']['p']:.2f}" in thr
+    assert f"ahead from {r['lead_from_trial']}" in thr
+    assert f"ratio over all trials {A['ratio_of_means']['ratio']:.2f}" in thr
+    lo, hi = B["ratio_of_means"]["ci95"]
+    assert f"{B['ratio_of_means']['ratio']:.2f} ({lo:.2f}-{hi:.2f})" in row["about 2-2.5 times as fast"]
+    assert f"{B['hk_above_best_rl']} of 10" in row["above RL's best run"]
+    assert f"U = {room['mann_whitney']['U']:.0f}, ratio {room['ratio_of_means']['ratio']:.2f}" in row["the classroom window"]
+    assert f"**{r['reading']}**" in row["**reading** (second plan)"]
