@@ -6,7 +6,7 @@ Modules follow the paper: :mod:`hkrl_edu.actor_critic` and :mod:`hkrl_edu.ngnet`
 :mod:`hkrl_edu.pendulum` and :mod:`hkrl_edu.hexapod` (the two tasks), :mod:`hkrl_edu.agents` and
 :mod:`hkrl_edu.experiments` (Fig. 2 and Fig. 4).  ``docs/architecture.md`` maps every module.
 
-With gymnasium installed (the ``[gym]`` extra), importing the package registers the two tasks:
+Importing the package registers the two tasks with gymnasium:
 ``gymnasium.make("hkrl_edu/PendulumSwingUp-v0")`` and ``gymnasium.make("hkrl_edu/Hexapod-v0")``
 (or, without importing hkrl_edu first, ``gymnasium.make("hkrl_edu:hkrl_edu/Hexapod-v0")``).
 """
@@ -33,7 +33,7 @@ def register_envs() -> None:
             register(id=env_id, entry_point=entry_point)
 
 
-try:  # gymnasium is the optional [gym] extra
-    register_envs()
-except ImportError:  # pragma: no cover - exercised only where gymnasium is missing
-    pass
+register_envs()
+
+# the modules that register the paper's equations: importing them fills hkrl_edu.equations.EQUATIONS
+from hkrl_edu import actor_critic, homeokinesis, ngnet, noise  # noqa: E402,F401

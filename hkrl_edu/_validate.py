@@ -65,3 +65,25 @@ def check_int(name: str, value, lo: int = 1, hi: int | None = None) -> int:
         rng = f">= {lo}" if hi is None else f"in [{lo}, {hi}]"
         raise ValueError(f"{name} must be an integer {rng}, got {value!r}")
     return v
+
+
+def whole_steps(name: str, duration: float, dt: float) -> int:
+    """``duration / dt`` as a whole number >= 1 of control steps ``dt``, or ValueError naming ``name``.
+
+    A duration counts as whole when ``round(duration / dt) * dt`` is within ``1e-9 max(1, duration)``
+    of it (so 20 s at dt = 0.02 s is 1000 steps despite rounding).
+    """
+    k = round(duration / dt)
+    if k < 1 or abs(k * dt - duration) > 1e-9 * max(1.0, duration):
+        raise ValueError(f"{name} must be a whole number >= 1 of control steps dt = {dt:g} s "
+                         f"({dt:g}, {2 * dt:g}, {3 * dt:g}, ... s), got {duration!r}")
+    return int(k)
+
+
+def box(low, high, shape):
+    """A float32 ``gymnasium.spaces.Box`` of ``shape`` with bounds ``low``, ``high`` (broadcast)."""
+    from gymnasium import spaces
+
+    low = np.broadcast_to(np.asarray(low, np.float32), shape).copy()
+    high = np.broadcast_to(np.asarray(high, np.float32), shape).copy()
+    return spaces.Box(low=low, high=high, shape=tuple(shape), dtype=np.float32)

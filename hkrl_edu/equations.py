@@ -3,8 +3,8 @@
 Every function that implements an equation of *Homeokinetic Reinforcement Learning* (Smith &
 Herrmann, 2011) is decorated with ``@equation(label, latex)``.  The decorator records the function in
 :data:`EQUATIONS` and checks that the docstring's first line begins with ``Eq. (label):``.
-:data:`EQUATIONS` is filled on import: reading it imports the modules that register equations (no
-call needed) and lists them in the paper's order.  Notebooks call :func:`show` to display the formula
+:data:`EQUATIONS` is a plain dict in the paper's order, filled as the modules that register
+equations are imported; importing the package imports them (no call needed).  Notebooks call :func:`show` to display the formula
 next to the code that computes it; ``hkrl-edu equations`` prints the whole table.
 
 The table's test and notebook columns come from ``hkrl_edu/equation_map.json``, a data file inside
@@ -20,16 +20,14 @@ and ``"noise"`` (coloured probing noise).
 
 from __future__ import annotations
 
-import importlib
 import inspect
 import json
 import re
-import sys
-from collections.abc import Callable, Iterator, Mapping
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-__all__ = ["Equation", "EQUATIONS", "equation", "show", "load_all", "table", "PAPER_ORDER",
+__all__ = ["Equation", "EQUATIONS", "equation", "show", "table", "PAPER_ORDER",
            "equation_map", "build_map", "write_map", "MAP_FILE"]
 
 #: Labels in the order the paper introduces them; :data:`EQUATIONS` is listed in this order.
@@ -39,7 +37,7 @@ PAPER_ORDER = (
     "11", "12",
 )
 
-#: Modules that register equations; reading :data:`EQUATIONS` imports them.
+#: Modules that register equations; ``hkrl_edu/__init__.py`` imports them.
 EQUATION_MODULES = (
     "hkrl_edu.actor_critic",
     "hkrl_edu.ngnet",
@@ -122,73 +120,20 @@ class Equation:
         return out + self.source()
 
 
-def _initialising(name: str) -> bool:
-    """True while module ``name`` is being imported (it is in sys.modules but not finished)."""
-    mod = sys.modules.get(name)
-    return mod is not None and bool(getattr(getattr(mod, "__spec__", None), "_initializing", False))
+#: Ordered mapping label -> :class:`Equation`, in the paper's order (:data:`PAPER_ORDER`).  A plain
+#: dict, filled by the ``@equation`` decorators as the equation modules are imported; importing
+#: the package imports them all (``hkrl_edu/__init__.py``), so it is complete before any use.
+EQUATIONS: dict[str, Equation] = {}
 
 
-class Registry(Mapping):
-    """The ordered mapping label -> :class:`Equation`, filled on first use.
+def _register(eq: Equation) -> None:
+    """Add ``eq`` and keep :data:`EQUATIONS` in the paper's order."""
+    EQUATIONS[eq.label] = eq
+    rank = {lab: i for i, lab in enumerate(PAPER_ORDER)}
+    items = sorted(EQUATIONS.items(), key=lambda kv: (rank.get(kv[0], len(rank)), kv[0]))
+    EQUATIONS.clear()
+    EQUATIONS.update(items)
 
-    Reading it (``EQUATIONS["3"]``, ``len``, iteration, ``in``) first imports the modules that
-    register equations (:data:`EQUATION_MODULES`) and orders the labels as in the paper
-    (:data:`PAPER_ORDER`); nothing has to be called.  Importing this module fills it right away
-    when none of those modules is half-imported; when the import of one of them led here, they
-    register themselves as they finish and the first read completes the registry.
-    """
-
-    def __init__(self) -> None:
-        self._items: dict[str, Equation] = {}
-        self._complete = False
-
-    # the decorator's access, which must not trigger loading (it runs during those imports)
-    def _get(self, label: str) -> Equation | None:
-        return self._items.get(label)
-
-    def _add(self, eq: Equation) -> None:
-        self._items[eq.label] = eq
-        if self._complete:
-            self._sort()
-
-    def _sort(self) -> None:
-        rank = {lab: i for i, lab in enumerate(PAPER_ORDER)}
-        items = sorted(self._items.items(), key=lambda kv: (rank.get(kv[0], len(rank)), kv[0]))
-        self._items = dict(items)
-
-    def _load(self) -> None:
-        if self._complete:
-            return
-        if any(_initialising(mod) for mod in EQUATION_MODULES):
-            return  # an equation module is mid-import; a later read completes the registry
-        for mod in EQUATION_MODULES:
-            importlib.import_module(mod)
-        self._sort()
-        self._complete = True
-
-    def __getitem__(self, label: str) -> Equation:
-        self._load()
-        return self._items[label]
-
-    def __iter__(self) -> Iterator[str]:
-        self._load()
-        return iter(list(self._items))
-
-    def __len__(self) -> int:
-        self._load()
-        return len(self._items)
-
-    def __contains__(self, label: object) -> bool:
-        self._load()
-        return label in self._items
-
-    def __repr__(self) -> str:
-        self._load()
-        return f"EQUATIONS({', '.join(self._items)})"
-
-
-#: Ordered mapping label -> :class:`Equation`, filled on import (see :class:`Registry`).
-EQUATIONS: Registry = Registry()
 
 _DOC_RE = re.compile(r"^Eq\. \((?P<label>[^)]+)\):")
 
@@ -221,22 +166,16 @@ def equation(label: str, latex: str) -> Callable[[Callable], Callable]:
                 f"{func.__qualname__}: docstring must begin with 'Eq. ({label}):', got "
                 f"{doc.splitlines()[0] if doc else 'no docstring'!r}"
             )
-        old = EQUATIONS._get(label)
+        old = EQUATIONS.get(label)
         if old is not None and (old.func.__module__, old.func.__qualname__) != (
             func.__module__, func.__qualname__
         ):
             raise ValueError(f"equation {label!r} is already registered by {old.name}")
-        EQUATIONS._add(Equation(label, latex, func))
+        _register(Equation(label, latex, func))
         func.equation_label = label
         return func
 
     return register
-
-
-def load_all() -> Registry:
-    """Return :data:`EQUATIONS`, complete.  Kept for older code: the registry fills itself."""
-    EQUATIONS._load()
-    return EQUATIONS
 
 
 def show(label: str) -> Equation:
@@ -365,8 +304,3 @@ def table(markdown: bool = False) -> str:
     for lab, name, tst, sec, _ in rows:
         out.append(f"{lab:6} {name:{w}}  {tst}  |  {sec}")
     return "\n".join(out)
-
-
-# Fill the registry now, unless this import was started by one of the equation modules (then the
-# first read of EQUATIONS completes it, see Registry).
-EQUATIONS._load()

@@ -37,11 +37,18 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any, ClassVar
 
+import gymnasium as gym
 import numpy as np
 
 from hkrl_edu import hexapod_world as world
-from hkrl_edu._gymcompat import EnvBase, box, gym, make_rng, whole_steps
-from hkrl_edu._validate import check_int, check_nonnegative, check_positive, check_range
+from hkrl_edu._validate import (
+    box,
+    check_int,
+    check_nonnegative,
+    check_positive,
+    check_range,
+    whole_steps,
+)
 from hkrl_edu.hexapod_model import (
     AXIS_LIMITS,
     AXIS_NAMES,
@@ -67,7 +74,7 @@ __all__ = [
 ]
 
 
-class HexapodEnv(EnvBase):
+class HexapodEnv(gym.Env):
     r"""The hexapod walking task of Smith & Herrmann (2011), Section 4.2, gymnasium API.
 
     Observation
@@ -304,8 +311,6 @@ class HexapodEnv(EnvBase):
             (24,),
         )
         self.action_space = box(-1.0, 1.0, (12,))
-        if gym is None:
-            self._np_random = None
 
     def _build_world(self) -> None:
         """The PyBullet world, step by step (:mod:`hkrl_edu.hexapod_world`), and its snapshot."""
@@ -320,19 +325,6 @@ class HexapodEnv(EnvBase):
         self._knee_state = self._hip_state = None
 
     # ----------------------------------------------------------------------- gymnasium API
-    @property
-    def np_random(self) -> np.random.Generator:
-        """The env's generator, seeded by ``reset(seed=...)`` (gymnasium's convention)."""
-        if gym is not None:
-            return super().np_random
-        if self._np_random is None:
-            self._np_random = make_rng(None)
-        return self._np_random
-
-    @np_random.setter
-    def np_random(self, value: np.random.Generator) -> None:
-        self._np_random = value
-
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         """Start a trial; return ``(obs, info)``.
 
@@ -354,10 +346,7 @@ class HexapodEnv(EnvBase):
         "Determinism").
         """
         self._check_open()
-        if gym is not None:
-            super().reset(seed=seed)
-        elif seed is not None:
-            self._np_random = make_rng(seed)
+        super().reset(seed=seed)
         options = options or {}
         cont = bool(options.get("continue", False)) or self.no_restart
         if cont and self._knee_state is not None:

@@ -29,14 +29,14 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
+import gymnasium as gym
 import numpy as np
 import scipy.special
 
 from hkrl_edu import render
 from hkrl_edu._dop853 import SOLVE_IVP_METHODS, integrate
-from hkrl_edu._gymcompat import EnvBase, box, gym, make_rng, whole_steps
 from hkrl_edu._numerics import wrap_angle
-from hkrl_edu._validate import as_finite, check_nonnegative, check_positive
+from hkrl_edu._validate import as_finite, box, check_nonnegative, check_positive, whole_steps
 
 __all__ = [
     "PendulumParams", "simulate", "simulate_trajectory", "wrap_angle", "energy", "elliptic_solution",
@@ -375,7 +375,7 @@ def swing_up_rule(theta, wrapped, steps, over, penalty_left, *, trial_steps: int
     return reward, penalised, up, terminated, truncated
 
 
-class PendulumSwingUp(EnvBase):
+class PendulumSwingUp(gym.Env):
     """Doya's (2000) pendulum swing-up with limited torque, as in the paper's Section 4.1.
 
     ## Description
@@ -471,14 +471,6 @@ class PendulumSwingUp(EnvBase):
         self._penalty_left = np.zeros(1, dtype=np.int64)  # penalty steps still to come
         self._last_u = 0.0
         self._picture = None  # the render.PendulumPicture of render(), made on first use
-        if gym is None:
-            self._rng = make_rng()
-
-    if gym is None:  # pragma: no cover - only without gymnasium
-
-        @property
-        def np_random(self) -> np.random.Generator:
-            return self._rng
 
     @property
     def state(self) -> np.ndarray:
@@ -510,10 +502,7 @@ class PendulumSwingUp(EnvBase):
                 "in_penalty": over and bool(self._penalty_left[0] > 0), "time": float(self.time)}
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
-        if gym is not None:
-            super().reset(seed=seed)
-        elif seed is not None:  # pragma: no cover
-            self._rng = make_rng(seed)
+        super().reset(seed=seed)
         if options and "state" in options:
             self._y[:, 0] = as_finite("state", options["state"]).reshape(2)
         else:
@@ -543,8 +532,7 @@ class PendulumSwingUp(EnvBase):
 
     def render(self):
         if self.render_mode is None:
-            if gym is not None:
-                gym.logger.warn("render() called without render_mode; use render_mode='rgb_array'")
+            gym.logger.warn("render() called without render_mode; use render_mode='rgb_array'")
             return None
         if self._picture is None:
             self._picture = render.PendulumPicture(self.params.l, up_angle=UP_ANGLE)
@@ -552,8 +540,7 @@ class PendulumSwingUp(EnvBase):
 
     def close(self):
         self._picture = None
-        if gym is not None:
-            super().close()
+        super().close()
 
 
 def video(out_path, seconds: float = 10.0, seed: int = 0, fps: int = 25,

@@ -12,9 +12,8 @@ from __future__ import annotations
 import numpy as np
 
 from hkrl_edu._dop853 import integrate
-from hkrl_edu._gymcompat import whole_steps
 from hkrl_edu._numerics import row_mask, wrap_angle
-from hkrl_edu._validate import as_finite, check_int, check_positive
+from hkrl_edu._validate import as_finite, check_int, check_positive, whole_steps
 from hkrl_edu.pendulum import (
     _DEFAULT_PARAMS,
     PENALTY_DURATION,

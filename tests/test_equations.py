@@ -47,16 +47,14 @@ def _fresh_python(code: str, cwd: Path, env_path: Path | None = None) -> str:
 @pytest.mark.parametrize("first", ["hkrl_edu.equations", "hkrl_edu.actor_critic",
                                    "hkrl_edu.homeokinesis", "hkrl_edu.ngnet"])
 def test_registry_is_filled_on_import_without_a_call(first, tmp_path):
-    """Whatever module a fresh interpreter imports first, EQUATIONS holds every label in paper
-    order without load_all(); importing the registry first fills it during the import itself."""
+    """Whatever module a fresh interpreter imports first, EQUATIONS is a plain dict holding every
+    label in paper order: importing the package imports the modules that register them."""
     code = (f"import {first}\n"
             "from hkrl_edu.equations import EQUATIONS\n"
-            "print(len(EQUATIONS._items))\n"
+            "print(type(EQUATIONS).__name__)\n"
             "print(' '.join(EQUATIONS))\n")
-    filled_at_import, labels = _fresh_python(code, tmp_path).splitlines()
-    assert labels.split() == list(PAPER_ORDER)
-    if first == "hkrl_edu.equations":
-        assert int(filled_at_import) == len(PAPER_ORDER)
+    kind, labels = _fresh_python(code, tmp_path).splitlines()
+    assert kind == "dict" and labels.split() == list(PAPER_ORDER)
 
 
 def test_every_registered_function_docstring_names_its_equation():

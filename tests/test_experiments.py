@@ -36,7 +36,6 @@ def _tiny(**kw):
 @pytest.fixture
 def traced(monkeypatch):
     """Replace every registered equation function, wherever the package holds it, by a recorder."""
-    equations.load_all()
     called = set()
     for label, eq in equations.EQUATIONS.items():
         def wrapper(*a, _f=eq.func, _l=label, **k):

@@ -653,32 +653,6 @@ def test_import_banner_is_silenced():
     assert "pybullet build time" not in out.stdout + out.stderr
 
 
-def test_works_without_gymnasium():
-    script = """
-import sys
-sys.modules["gymnasium"] = None  # make `import gymnasium` fail
-import numpy as np
-from hkrl_edu.hexapod import HexapodEnv
-env = HexapodEnv()
-assert type(env).__mro__[1] is object
-obs, info = env.reset(seed=5)
-ref = obs.copy()
-for a in np.random.default_rng(0).uniform(-1, 1, (20, 12)):
-    obs, r, term, trunc, info = env.step(a)
-assert env.action_space.contains(env.action_space.sample())
-env.close(); env.close()
-print(ref.tobytes().hex())
-"""
-    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
-                         check=True, timeout=120)
-    env = HexapodEnv()
-    try:
-        obs, _ = env.reset(seed=5)  # the same start state: the same np_random as gymnasium's
-    finally:
-        env.close()
-    assert out.stdout.strip() == obs.tobytes().hex()
-
-
 # ------------------------------------------------------------------------------------ slow
 @pytest.mark.slow
 def test_random_actions_are_a_slow_baseline():

@@ -633,30 +633,6 @@ def test_animate_and_video_write_gifs(tmp_path):
         assert im.n_frames == 10
 
 
-def test_works_without_gymnasium():
-    """gymnasium is an optional extra: with it hidden, the env still resets, steps and renders."""
-    import subprocess
-    import sys
-
-    code = (
-        "import sys; sys.modules['gymnasium'] = None\n"
-        "import numpy as np\n"
-        "from hkrl_edu.pendulum import PendulumSwingUp\n"
-        "env = PendulumSwingUp(render_mode='rgb_array')\n"
-        "o1, _ = env.reset(seed=3); o2, _ = env.reset(seed=3)\n"
-        "assert np.array_equal(o1, o2) and o1.dtype == np.float32\n"
-        "assert env.action_space.contains(env.action_space.sample())\n"
-        "o, r, te, tr, info = env.step(np.array([0.5], dtype=np.float32))\n"
-        "assert env.observation_space.contains(o) and isinstance(r, float)\n"
-        "assert env.render().shape == (500, 500, 3)\n"
-        "print('ok')\n"
-    )
-    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120,
-                         check=False)
-    assert res.returncode == 0, res.stderr
-    assert res.stdout.strip() == "ok"
-
-
 def test_simulate_is_thread_safe():
     """The integrator's buffers are per thread: concurrent calls give the single-thread numbers."""
     from concurrent.futures import ThreadPoolExecutor
