@@ -183,3 +183,39 @@ def test_claim_table_of_the_100_hz_run_is_what_its_csv_gives():
     assert f"{B['hk_above_best_rl']} of 10" in row["above RL's best run"]
     assert f"U = {room['mann_whitney']['U']:.0f}, ratio {room['ratio_of_means']['ratio']:.2f}" in row["the classroom window"]
     assert f"**{r['reading']}**" in row["**reading** (second plan)"]
+
+
+def _analysis(name: str):
+    import importlib.util
+
+    from conftest import ROOT
+
+    spec = importlib.util.spec_from_file_location(name, ROOT / "analysis" / f"{name}.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_step_convergence_reads_the_window_of_every_run(tmp_path):
+    sc = _analysis("step_convergence")
+    (tmp_path / "parts").mkdir()
+    lines = ["controller,run,trial,mean_speed"]
+    for r in range(3):
+        lines += [f"hk,{r},{t},{0.01 * r + t * 1e-4:.6f}" for t in range(1, 301 - r)]
+    (tmp_path / "parts" / "hk_0-2.csv").write_text("\n".join(lines) + "\n")
+    assert sc.window_means(tmp_path, "hk", runs=3) is None  # runs 1 and 2 stop short of 300
+    assert sc.window_means(tmp_path, "hk", runs=1) == pytest.approx([250.5e-4])
+    (tmp_path / "parts" / "bad.csv").write_text("controller,run,trial,mean_speed\nhk,x,1,0.1\n")
+    with pytest.raises(ValueError, match="bad.csv"):
+        sc.window_means(tmp_path, "hk", runs=1)
+
+
+def test_step_convergence_block_in_results_md_is_what_the_runs_give():
+    from conftest import ROOT
+
+    sc = _analysis("step_convergence")
+    doc = (ROOT / "docs" / "results.md").read_text(encoding="utf-8")
+    begin = doc.index("\n", doc.index("<!-- step-convergence: begin")) + 1
+    block = doc[begin:doc.index("<!-- step-convergence: end -->")]
+    lines, _ = sc.report()
+    assert block.strip() == "\n".join(lines).strip()
