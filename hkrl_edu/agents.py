@@ -243,8 +243,7 @@ class Learner:
     def set_state(self, state: dict) -> None:
         self.ac.set_state(state["ac"])
         self.u_prev = np.array(state["u_prev"])
-        if "streams" in state:  # checkpoints made before per-row streams have none
-            self.streams.set_state(state["streams"])
+        self.streams.set_state(state["streams"])
         if self.hk is not None:
             self.hk.set_state(state["hk"])
         else:

@@ -116,21 +116,17 @@ def checkpoint_rows(path) -> dict:
 
     Each row holds ``trial`` (finished trials), ``values`` (the metric of each finished trial, in
     order, as the CSV has it), ``learner`` (that row's learner state) and, for the hexapod,
-    ``counts`` (occupancy). Reads both this format and the one-run-per-file checkpoints of runs
-    made before batch-invariant jobs (their CSV part is read up to the checkpoint's offset).
+    ``counts`` (occupancy).  (The one-run-per-file checkpoints of the earliest runs were converted
+    to this format by ``analysis/convert_row_checkpoints.py``.)
     """
     path = Path(path)
     ck = pickle.loads(path.read_bytes())
-    if "rows" in ck:
-        lines = _part_lines(path.with_suffix(".csv"), ck["rows"])
-        return {idx: dict(row, values=[float(ln.split(",")[3]) for ln in lines[idx]])
-                for idx, row in ck["rows"].items()}
-    with open(path.with_suffix(".csv"), "rb") as fh:  # the earlier format: one run per file
-        text = fh.read(ck["csv_offset"]).decode()
-    values = [float(line.split(",")[3]) for line in text.strip().splitlines()[1:]]
-    index = int(path.stem.rsplit("_", 1)[1])
-    return {index: {"trial": ck.get("trial", len(values)), "values": values,
-                    "learner": ck.get("learner"), "counts": ck.get("counts")}}
+    if "rows" not in ck:
+        raise ValueError(f"checkpoint must be a row checkpoint {{'rows': ...}}, got {path} with the "
+                         f"keys {sorted(ck)} (convert it with analysis/convert_row_checkpoints.py)")
+    lines = _part_lines(path.with_suffix(".csv"), ck["rows"])
+    return {idx: dict(row, values=[float(ln.split(",")[3]) for ln in lines[idx]])
+            for idx, row in ck["rows"].items()}
 
 
 # ==============================================================================================
