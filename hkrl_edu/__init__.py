@@ -13,7 +13,7 @@ Importing the package registers the two tasks with gymnasium:
 
 __version__ = "0.1.0"
 
-#: The Gymnasium ids of the two tasks (shared/DESIGN.md) and the classes they make.
+#: The Gymnasium ids of the two tasks (docs/design.md) and the classes they make.
 GYM_ENVS = {
     "hkrl_edu/PendulumSwingUp-v0": "hkrl_edu.pendulum:PendulumSwingUp",
     "hkrl_edu/Hexapod-v0": "hkrl_edu.hexapod:HexapodEnv",

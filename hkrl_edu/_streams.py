@@ -4,7 +4,7 @@ Row ``i`` of a batch owns a :class:`numpy.random.Generator` of its own and takes
 normal draws from it in order, one vector of ``size`` numbers per call of :meth:`RowStreams.draw`.
 The numbers a row receives therefore depend on its own seed and on how many draws *it* has made,
 never on the other rows, the batch size or the trial boundaries of other rows
-(shared/DESIGN.md, "Randomness and batches").
+(docs/design.md, "Randomness and batches").
 
 To keep the cost small the draws are made ``block`` vectors at a time, one generator call per row
 per block (about one per trial at the default, which is a 20 s trial at 50 Hz). numpy's generators

@@ -7,7 +7,7 @@ sigma(V).  The NGnet of Eq. (2) is in :mod:`hkrl_edu.ngnet`, the coloured noise 
 
 Rates are applied as Euler steps of the continuous-time rules: a rule
 :math:`\dot w = \eta\, \delta\, \partial V/\partial w` becomes
-:math:`\Delta w = \eta\, \delta\, \partial V/\partial w\, \Delta t` (REFERENCE.md 8.10).
+:math:`\Delta w = \eta\, \delta\, \partial V/\partial w\, \Delta t` (docs/derivation.md, item 21).
 
 :class:`ActorCritic` composes these functions for a batch of independent learners (one per
 experiment) and holds their weights per batch row.

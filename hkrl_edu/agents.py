@@ -5,7 +5,7 @@ r"""The paper's two learners, composed from the registered equations only.
 * ``hk`` -- the same actor-critic probed by the homeokinetic controller, Eq. (5):
   :math:`u = s(A(x) + \sigma K(x))`, :math:`K(x) = g(Cx + C_0)` learned by Eq. (dC), (dC0), (dD).
   The same :math:`\sigma` (Eq. sigma) weighs both probes, and the actor update of Eq. (3)
-  correlates :math:`\delta` with the probe actually applied, :math:`n \to K(x)` (REFERENCE.md 8.12).
+  correlates :math:`\delta` with the probe actually applied, :math:`n \to K(x)` (docs/derivation.md, item 25).
 
 One :class:`Learner` serves both tasks; a task supplies only its *sensor maps* (what the NGnets and
 the homeokinetic controller see): :class:`PendulumSensors` and :class:`HexapodSensors`.
@@ -43,7 +43,7 @@ class PendulumSensors:
     * NGnets see ``(theta, omega)`` directly (periodic theta; Grid.pendulum).
     * The homeokinetic controller sees ``x = (phi / pi, omega / omega_scale)`` with
       ``phi = wrap(theta - pi)``, the angle from the *hanging* position, so that the wrap-around cut
-      lies at the top and tanh is not saturated (DESIGN.md, REFERENCE.md 8.9).
+      lies at the top and tanh is not saturated (docs/design.md, "Sensors").
     """
 
     n_sensors = 2
@@ -91,7 +91,7 @@ class Learner:
 
     Rows are independent experiments: each has its own random stream (the coloured noise for
     ``rl``, the sensor noise for ``hk``), and a trial boundary in one row touches no other row, so
-    a row's numbers do not depend on the batch it shares (shared/DESIGN.md, "Randomness and
+    a row's numbers do not depend on the batch it shares (docs/design.md, "Randomness and
     batches"; tests/test_experiments.py checks batches of 1, 3 and 8 against each other).
 
     Parameters

@@ -287,7 +287,7 @@ class HomeokineticController:
         For the rows given this is :meth:`reset_history` followed by a :meth:`step` that learns
         nothing (the new trial's first step becomes their history); the other rows keep their
         parameters, history and ``last_E`` bit for bit, so that no row's state depends on another
-        row's trial boundary (shared/DESIGN.md, "Randomness and batches").
+        row's trial boundary (docs/design.md, "Randomness and batches").
 
         Parameters
         ----------

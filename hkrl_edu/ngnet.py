@@ -10,7 +10,7 @@ The actor and the critic are both NGnets (Doya 2000, Section 2.3; the paper, Sec
 The paper writes one isotropic width, :math:`\|x - \mu_i\|^2 / 2\rho_i^2`; the code, like Doya's
 :math:`\exp(-\|s_k^\top (x - c_k)\|^2)`, has one width per dimension :math:`d` (the same for every
 centre), :math:`\exp(-\sum_d ((x_d - \mu_{i,d}) / \Delta_d)^2)` with :math:`\Delta_d` the grid
-spacing times a width factor, so :math:`\rho_d = \Delta_d / \sqrt 2` (REFERENCE.md 8.13).  The
+spacing times a width factor, so :math:`\rho_d = \Delta_d / \sqrt 2` (docs/derivation.md, item 26).  The
 pendulum's two axes have different units (rad and rad/s), so one width would not fit both.  Because
 the Gaussian of a grid factorises over dimensions, so does the normalised basis,
 :math:`b_i(x) = \prod_d b^{(d)}_{i_d}(x_d)`, with each 1-D factor normalised on its own axis.  The

@@ -3,7 +3,7 @@ r"""Coloured probing noise: the "RL" baseline's probe n_t in Eq. (1).
 The paper uses "coloured noise with a correlation length of 0.1"; Doya (2000) writes the low-pass
 filter :math:`\tau_n \dot n = -n + N(t)`.  We take the Ornstein-Uhlenbeck process with correlation
 time :math:`\tau_n = 0.1` s and unit stationary variance, and discretise it *exactly* on the control
-grid (DESIGN.md, "Probing noise"):
+grid (docs/design.md, "Probing noise"):
 
 .. math::  n_{t+\Delta t} = a\, n_t + \sqrt{1 - a^2}\, N_t, \qquad a = e^{-\Delta t / \tau_n},
            \qquad N_t \sim \mathcal N(0, 1).
@@ -11,7 +11,7 @@ grid (DESIGN.md, "Probing noise"):
 Its autocorrelation is :math:`E[n_t n_{t+k\Delta t}] = a^k = e^{-k \Delta t/\tau_n}` and its
 stationary variance is 1, whatever :math:`\Delta t`.  An Euler discretisation of the same SDE with
 N(0, 1) increments has stationary variance :math:`(\Delta t/\tau_n)/(2 - \Delta t/\tau_n)` instead
-(0.11 for dt = 0.02, tau_n = 0.1), which PENDULUM.md measured to learn much worse.
+(0.11 for dt = 0.02, tau_n = 0.1), which learned much worse in our pendulum prototype.
 """
 
 from __future__ import annotations

@@ -16,7 +16,7 @@ closed forms the tests and notebooks check it against.
 Task
 ----
 :class:`PendulumSwingUp` is the swing-up task as a Gymnasium environment (one pendulum), following
-REFERENCE.md section 5 and items 13-15 of section 8 (over-rotation on the unwrapped angle, reward
+docs/design.md, "The swing-up task" (over-rotation on the unwrapped angle, reward
 and ``t_up`` on the wrapped one).  The experiments run :mod:`hkrl_edu.pendulum_batch`, the same
 task for ``n`` pendulums per integrator call; a test holds the two to the same numbers.
 
@@ -315,7 +315,7 @@ def period(phi0, params: PendulumParams = _DEFAULT_PARAMS):
 
 
 # ----------------------------------------------------------------------------------------------
-# The swing-up task (REFERENCE.md section 5)
+# The swing-up task (docs/design.md, "The swing-up task")
 # ----------------------------------------------------------------------------------------------
 
 #: Half-width of the "up" region: the pendulum counts as up while |wrap(theta)| < pi/4.

@@ -775,7 +775,7 @@ def _run_hk_alone(c, state, steps, rng, sigma=1.0, params=_PARAMS):
 def test_hk_alone_swings_a_resting_pendulum():
     """The controller alone (no actor, sigma = 1, robust mode) pumps a hanging pendulum up.
 
-    PENDULUM.md section 4: with C = (c_init, 0) it does not swing; with C on the velocity channel,
+    As our pendulum prototype found: with C = (c_init, 0) it does not swing; with C on the velocity channel,
     C = (0, 1), it does. Sensors x = (wrap(theta - pi) / pi, omega / (2 pi)), u = s(sigma K) u_max
     with u_max = 5 < m g l = 9.8, m = l = 1, mu = 0.01, dt = 0.02 s. Eight pendulums start at rest
     (theta = pi + 0.01 N(0, 1), omega = 0), sensor noise 0.001 per channel, eps_C = 0.01 (the
@@ -789,11 +789,11 @@ def test_hk_alone_swings_a_resting_pendulum():
     _, E = _run_hk_alone(c, state, 3000, rng)
     assert np.all(np.isfinite(E)) and np.all(np.isfinite(c.C))
     late = E[-500:].mean(axis=0)  # mean energy over 50-60 s; at rest E = -m g l = -9.8 J
-    # sustained: above the upright energy +m g l (going over the top) in most runs; PENDULUM.md
+    # sustained: above the upright energy +m g l (going over the top) in most runs; the prototype
     # reports that some noisy runs settle back to rest, so a minority is allowed to
     assert np.sum(late > mgl) >= 6, late
     assert np.median(late) > 10 * mgl, late
-    # contrast (PENDULUM.md section 4): the same run from the default init C = (c_init, 0) = (1, 0)
+    # contrast (the prototype's): the same run from the default init C = (c_init, 0) = (1, 0)
     # stays at rest; the model sees u correlated with the angle only and never grows a velocity gain
     state = np.stack([np.pi + 0.01 * rng.standard_normal(S), np.zeros(S)], axis=-1)
     c = HomeokineticController(2, 1, (S,), HomeokineticParams(eps_C=0.01, sensor_noise=0.001))

@@ -319,7 +319,7 @@ def test_nbplots_label_their_axes_and_keep_legends_off_the_data():
 
 
 def test_student_notebooks_show_formulas_but_no_reference_source(tmp_path):
-    # issue 16: the student version shows each equation's formula, never its code
+    # the student version shows each equation's formula, never its code
     from hkrl_edu.cli import main
 
     assert main(["assignment", "make", str(ROOT / "notebooks"), "--out", str(tmp_path)]) == 0

@@ -2,7 +2,7 @@
 
 The physics tests check the integrator against mathematics: the Jacobi-elliptic closed form, the
 energy invariant and the energy balance, the harmonic limit, time reversal, the period formula.
-The task tests pin down the protocol of REFERENCE.md section 5 and items 13-15 of section 8.
+The task tests pin down the protocol of docs/design.md, "The swing-up task".
 """
 
 from __future__ import annotations

@@ -2,7 +2,7 @@
 
 Each safeguard of ``mode="robust"`` (docs/derivation.md section 6) has a test that fails when its
 value or its sign changes: the controller's update is compared with one written out here with numpy
-from the formulas (REFERENCE.md 2.5, LpzRobots' InvertMotorNStep), with the safeguard values written
+from the formulas (docs/derivation.md section 6, LpzRobots' InvertMotorNStep), with the safeguard values written
 as literals, never imported, and each test first checks that its inputs make the safeguard decide:
 the hand update with the value changed (x10, /10, the sign flipped, the safeguard removed) differs
 from the true one by far more than the tolerance. The same for the actor-critic's learning step
@@ -396,7 +396,7 @@ def test_exact_step_uses_the_floored_g_prime_in_a_saturated_channel():
 
 
 def _measured_case(on_divergence, steps=40):
-    """issue 13: n = m = 12, C = I + 0.3 N(0, 1), eps_C = 0.05, exact mode, on a linear system
+    """n = m = 12, C = I + 0.3 N(0, 1), eps_C = 0.05, exact mode, on a linear system
     x_{t+1} = 0.5 x_t + D_true u_t + 0.01 N(0, 1), u = s(K). Returns the controller, the max|C|
     after every completed step, and the exception or None."""
     rng = np.random.default_rng(0)
@@ -430,8 +430,8 @@ def test_exact_mode_divergence_warns_with_the_step_then_a_singular_loop_raises()
     assert msg.startswith(f"exact mode diverged at step {k + 1}: max|C| = {maxC[k]:.3g} exceeds 1e+06")
     assert f"before this update max|C| = {maxC[k - 1]:.3g}" in msg and "g'(z)" in msg
     assert "mode='robust'" in msg
-    # it went on (warn); here the saturated loop's R R^T became singular at step 29 (issue 13
-    # measured a bare LinAlgError at step 20): now a DivergenceError naming its step. When that
+    # it went on (warn); here the saturated loop's R R^T became singular at step 29 (the
+    # earlier code raised a bare LinAlgError at step 20): now a DivergenceError naming its step. When that
     # happens depends on rounding, so it is only checked if it happens within the 60 steps.
     assert c.steps > k + 1
     if exc is not None:

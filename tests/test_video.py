@@ -1,4 +1,4 @@
-"""The video of a learned behaviour (issue 15, section 5): ``hkrl-edu video TASK --checkpoint PATH``.
+"""The video of a learned behaviour : ``hkrl-edu video TASK --checkpoint PATH``.
 
 Tiny runs (one trial of 0.5 s per controller) make the checkpoints; the videos are a fraction of
 a second, so the whole module takes a few seconds.

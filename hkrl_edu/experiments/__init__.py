@@ -10,7 +10,7 @@ Each for the two probes ``rl`` (coloured noise) and ``hk`` (homeokinetic):
 * :mod:`~hkrl_edu.experiments.runner` -- jobs, results files, resume, executors.
 
 The results of experiment e (run r) are a function of the configuration, the seed and e (r) only:
-``batch_size`` and ``workers`` change the speed, not a number (shared/DESIGN.md).
+``batch_size`` and ``workers`` change the speed, not a number (docs/design.md, "Randomness and batches").
 """
 
 from hkrl_edu.agents import CONTROLLERS

@@ -4,7 +4,7 @@ A run is split into *jobs* (a batch of experiments or runs of one controller). J
 independent and run on any :class:`concurrent.futures.Executor` (local processes by default; a
 Dask ``distributed.Client.get_executor()`` works unchanged). Each row of a job (one experiment or
 run) has its own random streams and its own state, so neither the number of workers nor the
-batch size changes a number (shared/DESIGN.md, "Randomness and batches").
+batch size changes a number (docs/design.md, "Randomness and batches").
 
 Files in the results folder ``OUT``:
 
