@@ -2,9 +2,9 @@ r"""Reference notebooks -> student notebooks, and the nbgrader metadata of the r
 
 The convention, in each equation's section of a reference notebook (``docs/teaching.md``):
 
-* a code cell ``from hkrl_edu.equations import show`` / ``show("LABEL")`` inside a hidden-tests
-  region: the package's code, shown in the reference notebook and removed from the student's,
-  which keeps the formula (in the markdown) and imports no ``show``;
+* a code cell ``show("LABEL")`` inside a hidden-tests region: the package's code, shown in the
+  reference notebook and removed from the student's, which keeps the formula (in the markdown);
+  :func:`make_assignment` then drops ``show`` from the student version's imports;
 * the exercise cell, first line ``# Exercise: Eq. (LABEL)``, defining the registered function (and,
   for Eq. (2), ``ngnet_basis``) with its body between ``### BEGIN SOLUTION`` / ``### END SOLUTION``;
 * the check cell ``check("LABEL", NAME)``;
@@ -32,7 +32,7 @@ HIDDEN_BEGIN = "### BEGIN HIDDEN TESTS"
 HIDDEN_END = "### END HIDDEN TESTS"
 
 EXERCISE_RE = re.compile(r"^\s*#\s*Exercise:\s*Eq\.\s*\(\s*([^)\s]+)\s*\)")
-SHOW_RE = re.compile(r'^(?:from hkrl_edu\.equations import show\s*\n\s*)?show\("([^"]+)"\)$')
+SHOW_RE = re.compile(r'^show\("([^"]+)"\)$')
 CHECK_RE = re.compile(r'^check\("([^"]+)",\s*(\w+)\)$')
 
 
@@ -267,7 +267,32 @@ def _student_notebook(nb, where: str):
             cell.get("metadata", {}).pop("execution", None)
         kept.append(cell)
     nb.cells = kept
+    _drop_unused_show(nb)
     return nb, counts
+
+
+_SHOW_IMPORT = re.compile(r"^from hkrl_edu\.equations import (.+)$")
+
+
+def _drop_unused_show(nb) -> None:
+    """Remove ``show`` from the imports when no student cell calls it any more (the show cells
+    were hidden regions): the student version then imports no ``show`` to print the reference."""
+    code = [c for c in nb["cells"] if c.get("cell_type") == "code"]
+    if any("show(" in c["source"] for c in code):
+        return
+    for c in code:
+        if "show" not in c["source"]:
+            continue
+        lines = []
+        for line in c["source"].split("\n"):
+            m = _SHOW_IMPORT.match(line)
+            if m:
+                names = [n.strip() for n in m.group(1).split(",") if n.strip() != "show"]
+                if not names:
+                    continue
+                line = f"from hkrl_edu.equations import {', '.join(names)}"
+            lines.append(line)
+        c["source"] = "\n".join(lines)
 
 
 def _is_within(child: Path, parent: Path) -> bool:
