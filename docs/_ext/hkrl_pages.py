@@ -104,12 +104,15 @@ def notebook_sources(root: Path = ROOT) -> list[Path]:
 
 
 def site_notebook(nb: dict) -> dict:
-    """A notebook as the site shows it: its markdown's ``../docs/`` links (relative to
-    ``notebooks/``) made relative to ``docs/notebooks/``, where the site's copy lives."""
+    """A notebook as the site shows it: its markdown's relative links and images (relative to
+    ``notebooks/``) made relative to ``docs/notebooks/``, where the site's copy lives:
+    ``../docs/figures/x.gif`` becomes ``../figures/x.gif``, ``../results/fig4/x.png``
+    ``../../results/fig4/x.png``."""
     for cell in nb.get("cells", []):
         if cell.get("cell_type") == "markdown":
             src = cell.get("source", "")
             src = "".join(src) if isinstance(src, list) else src
+            src = re.sub(r"\]\(\.\./(?!docs/)", "](../../", src)
             cell["source"] = src.replace("](../docs/", "](../")
     return nb
 
