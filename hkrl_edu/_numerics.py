@@ -8,7 +8,7 @@ All are batch-first: they act on the last one or two axes and broadcast over the
 * :func:`rate`: the check of a learning rate, cheap on the hot path.
 * :func:`row_mask`: the rows a reset or a trial start acts on (None, a boolean mask or indices).
 
-Only numpy's public API is used (``tests/test_structure.py`` checks the package for private numpy
+Only numpy's public API is used (``tests/repo/test_structure.py`` checks the package for private numpy
 imports).
 """
 

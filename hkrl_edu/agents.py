@@ -92,7 +92,7 @@ class Learner:
     Rows are independent experiments: each has its own random stream (the coloured noise for
     ``rl``, the sensor noise for ``hk``), and a trial boundary in one row touches no other row, so
     a row's numbers do not depend on the batch it shares (docs/design.md, "Randomness and
-    batches"; tests/test_experiments.py checks batches of 1, 3 and 8 against each other).
+    batches"; tests/experiments/test_experiments.py checks batches of 1, 3 and 8 against each other).
 
     Parameters
     ----------

@@ -212,7 +212,8 @@ def find_tests(root: Path | None = None) -> dict[str, list[str]]:
     if root is None:
         return found
     pat = re.compile(r"mark\.equation\(\s*((?:\"[^\"]+\"\s*,?\s*)+)\)\s*\n(?:\s*@.*\n)*\s*def (\w+)")
-    for path in sorted((root / "tests").glob("test_*.py")):
+    # tests/ and its folders (unit/, experiments/, repo/, ...); file names are unique across them
+    for path in sorted((root / "tests").rglob("test_*.py"), key=lambda p: p.name):
         text = path.read_text(encoding="utf-8")
         for m in pat.finditer(text):
             for lab in re.findall(r"\"([^\"]+)\"", m.group(1)):

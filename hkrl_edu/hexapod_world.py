@@ -38,7 +38,7 @@ The env snapshots the freshly built world (``saveState``) and every full reset r
 (``restoreState``, 0.1 ms) before it sets the random hip angles with ``resetJointState``.  The
 snapshot includes Bullet's contact manifolds (the cached contact points whose impulses warm-start
 the solver), so nothing of the previous trial survives, and ``reset(seed=s)`` followed by the same
-actions gives bitwise-identical observations whatever the env did before (tests/test_hexapod.py
+actions gives bitwise-identical observations whatever the env did before (tests/unit/test_hexapod.py
 checks this after other trials, across two envs and across processes).  Two settings here serve
 the same end: sleeping is disabled (a sleep timer is hidden state) and
 ``deterministicOverlappingPairs=1`` sorts the broadphase pairs.  (Measured: a plain

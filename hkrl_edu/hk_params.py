@@ -39,7 +39,7 @@ __all__ = [
 ]
 
 # The safeguards of ``mode="robust"`` (docs/derivation.md section 6 and deviation 10). Each is pinned
-# by a test in tests/test_safeguards.py that fails when its value or its sign changes.
+# by a test in tests/unit/test_safeguards.py that fails when its value or its sign changes.
 #: |z| clip inside the regularised g' (LpzRobots' g'(z, eta), InvertMotorSpace/NStep/SeMoX).
 ROBUST_Z_CLIP = 3.0
 #: |eta_lpz| clip inside the regularised g' (the same LpzRobots formula).

@@ -447,7 +447,7 @@ class PendulumSwingUp(gym.Env):
     ```
 
     :class:`hkrl_edu.pendulum_batch.PendulumSwingUpBatch` is the same task for ``n`` pendulums at
-    once (the experiments' hot path); ``tests/test_pendulum.py`` holds the two to the same numbers.
+    once (the experiments' hot path); ``tests/unit/test_pendulum.py`` holds the two to the same numbers.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 50}

@@ -3,7 +3,7 @@
 :class:`PendulumSwingUpBatch` is :class:`hkrl_edu.pendulum.PendulumSwingUp` vectorised: one
 integrator call (:mod:`hkrl_edu._dop853`) steps every row, and each row has its own clock, trial and
 penalty, so that a row's numbers do not depend on the batch it shares (docs/design.md,
-"Randomness and batches").  ``tests/test_pendulum.py`` holds a row to the single env's numbers, bit
+"Randomness and batches").  ``tests/unit/test_pendulum.py`` holds a row to the single env's numbers, bit
 for bit.
 """
 

@@ -1,7 +1,7 @@
 """Reports on Fig. 4 results folders, finished or still running, and the anatomy of learned gaits.
 
-The library behind ``benchmarks/report_partial.py``, ``benchmarks/report_sweep.py`` and
-``benchmarks/probe_anatomy.py`` (those scripts parse their arguments and print):
+The library behind ``benchmarks/report_partial.py``, ``analysis/report_sweep.py`` and
+``analysis/probe_anatomy.py`` (those scripts parse their arguments and print):
 
 * :func:`read_parts` -- every run's trial values up to its job's last checkpoint (the numbers a
   ``--resume`` keeps), its occupancy counts and its trials done, read through
@@ -11,7 +11,7 @@ The library behind ``benchmarks/report_partial.py``, ``benchmarks/report_sweep.p
 * :func:`fig4_result_lines` -- the pre-registered Fig. 4 result of a finished run, in the plan's
   order (``benchmarks/report_fig4.py``), :func:`decided_report` -- what the committed decisive run
   says now, finished or not (notebook 04, the quickstart), and :func:`showcase_runs`, :func:`run_checkpoint` -- which
-  runs its GIFs show and where their learned state is (``benchmarks/render_fig4_gifs.py``);
+  runs its GIFs show and where their learned state is (``analysis/render_fig4_gifs.py``);
 * :func:`sweep_table` -- one row per (folder, controller) of a parameter sweep;
 * :func:`gait_metrics`, :func:`controller_stats`, :func:`anatomy`, :func:`tripod_anatomy` -- what
   the probe does to the commands and the gait it makes (the columns :data:`ANATOMY_COLUMNS`).

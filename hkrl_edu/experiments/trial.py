@@ -3,7 +3,7 @@
 :func:`run_trial` steps R environments (one PyBullet client each, for the hexapod) with one
 :class:`~hkrl_edu.agents.Learner` of R rows until their trial ends, in the order the Fig. 4 job
 uses: every env steps on its row's command, then the learner learns from the R transitions and
-chooses the next commands. ``benchmarks/probe_anatomy.py`` (the gait of a learned policy) and
+chooses the next commands. ``analysis/probe_anatomy.py`` (the gait of a learned policy) and
 ``benchmarks/bench_learners.py`` (the learner's overhead on the env) and the Fig. 4 job itself
 run their trials with it.
 """

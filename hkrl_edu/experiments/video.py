@@ -17,7 +17,7 @@ Which policy is shown (:data:`POLICIES`, named in the GIF's title):
 * ``"actor"``: the actor alone, ``u = s(A(x))`` (sigma = 0), the deterministic part of the policy.
 
 Frozen or learning makes little difference at the end of a run: at the 3-run set's final
-checkpoints (trial 4000) ``python benchmarks/probe_anatomy.py [--frozen]`` measures 0.109 m/s frozen
+checkpoints (trial 4000) ``python analysis/probe_anatomy.py [--frozen]`` measures 0.109 m/s frozen
 against 0.104 learning for hk run 1, 0.069 / 0.073 for hk run 2, 0.017 / 0.019 for hk run 0 and
 0.042 / 0.039 for rl run 0 (docs/results.md, "The learned motions"); early in a run the
 homeokinetic probe's motion depends more on its ongoing learning.

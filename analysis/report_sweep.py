@@ -1,6 +1,6 @@
 """Table of a parameter sweep of hexapod runs: mean speed per window, mean +- 95 % CI over runs.
 
-    python benchmarks/report_sweep.py results/variants/hexapod/3runs_200hz results/sweeps/hexapod_epsC_200hz/hk_epsC_* \
+    python analysis/report_sweep.py results/variants/hexapod/3runs_200hz results/sweeps/hexapod_epsC_200hz/hk_epsC_* \
         --trials 300 --window 100
 
 Each folder is a ``hkrl-edu hexapod`` results folder (finished or not: rows up to each job's last

@@ -1,6 +1,6 @@
 """Anatomy of learned hexapod policies: what the probe does to the commands, and the gait it makes.
 
-    python benchmarks/probe_anatomy.py results/variants/hexapod/3runs_200hz/parts/hk_0.ckpt results/variants/hexapod/3runs_200hz/parts/rl_0.ckpt \
+    python analysis/probe_anatomy.py results/variants/hexapod/3runs_200hz/parts/hk_0.ckpt results/variants/hexapod/3runs_200hz/parts/rl_0.ckpt \
         [--trials 3] [--out docs/probe_anatomy.md]
 
 For each checkpoint of a Fig. 4 job (the folder's ``hexapod.config.json`` gives its configuration)
@@ -81,7 +81,7 @@ def main(argv=None):
     if args.out:
         mode = "frozen learners" if args.frozen else "learners learning as in training"
         args.out.write_text(f"{mode}, {args.trials} evaluation trials each "
-                            f"(`python benchmarks/probe_anatomy.py ...`; columns: see the script's "
+                            f"(`python analysis/probe_anatomy.py ...`; columns: see the script's "
                             f"docstring).\n\n{text}")
 
 

@@ -17,8 +17,8 @@ from hkrl_edu.experiments import checkpoint_rows
 from hkrl_edu.experiments import video as vid
 from hkrl_edu.render import caption, save_gif
 
-ROOT = Path(__file__).resolve().parent.parent
-OLD_FORMAT = ROOT / "results/variants/hexapod/3runs_200hz/parts/hk_0.ckpt"
+ROOT = Path(__file__).resolve().parents[2]
+EARLY_RUN = ROOT / "results/variants/hexapod/3runs_200hz/parts/hk_0.ckpt"
 
 
 def _tiny_run(out: Path, task: str) -> Path:
@@ -98,12 +98,13 @@ def test_the_restored_learner_is_the_checkpoints_row(hexapod_parts):
     assert act(obs).shape == (12,) and np.all(np.abs(act(obs)) < 1)
 
 
-@pytest.mark.skipif(not OLD_FORMAT.exists(), reason="the committed 3-run set is not here")
-def test_the_older_one_run_per_file_checkpoint_plays(tmp_path):
-    """results/variants/hexapod/3runs_200hz holds checkpoints of one run each, batch-first."""
-    path = vid.hexapod_video(OLD_FORMAT, tmp_path / "old.gif", seconds=0.04, fps=25)
+@pytest.mark.skipif(not EARLY_RUN.exists(), reason="the committed 3-run set is not here")
+def test_a_converted_early_checkpoint_plays(tmp_path):
+    """results/variants/hexapod/3runs_200hz holds row checkpoints of one run each, converted from
+    the earliest format (analysis/convert_row_checkpoints.py)."""
+    path = vid.hexapod_video(EARLY_RUN, tmp_path / "old.gif", seconds=0.04, fps=25)
     frames, title = _gif(path)
-    trials = checkpoint_rows(OLD_FORMAT)[0]["trial"]
+    trials = checkpoint_rows(EARLY_RUN)[0]["trial"]
     assert frames == 2 and f"3runs_200hz: hk run 0 at trial {trials}" in title
 
 

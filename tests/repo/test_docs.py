@@ -2,7 +2,7 @@
 
 * ``docs/equations.md`` is exactly the output of ``hkrl-edu equations --markdown`` (the registry with
   its tests and notebook sections, read from ``hkrl_edu/equation_map.json``, which
-  ``tests/test_equations.py`` keeps in step with tests/ and notebooks/), so it fails as soon as an
+  ``tests/unit/test_equations.py`` keeps in step with tests/ and notebooks/), so it fails as soon as an
   equation, a marked test or a notebook heading changes without regenerating both;
 * ``docs/notation.md`` has a row for every symbol of the paper the code uses, with five columns, and
   every code name it gives in backticks exists.

@@ -1,6 +1,6 @@
 """The GIFs of a finished Fig. 4 run: the best, median and worst hk run and the median rl run.
 
-    python benchmarks/render_fig4_gifs.py results/fig4 --prefix docs/figures/fig4
+    python analysis/render_fig4_gifs.py results/fig4 --prefix docs/figures/fig4
 
 Runs are ranked by their mean speed over the last 200 trials (the summary's last window in
 ``hexapod.json``; the median of an even number is the lower middle run). Each GIF shows the run's
