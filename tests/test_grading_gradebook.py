@@ -80,3 +80,54 @@ def test_several_notebooks_of_one_student_make_one_row(tmp_path, capsys):
     assert rows[0]["total"] == rows[0]["max_total"] == "9"
     assert (tmp_path / "m.csv").read_text().splitlines() == [",".join(MESSAGE_COLUMNS)]
     assert cli_main(["assignment", "grade", *subs, "--report", str(tmp_path / "r.csv")]) == 2
+
+
+def test_an_exercise_outside_the_assignment_changes_nobody_s_maximum(tmp_path, capsys):
+    src = tmp_path / "ref"
+    src.mkdir()
+    (src / "03_pendulum.ipynb").write_bytes((NOTEBOOKS / "03_pendulum.ipynb").read_bytes())
+    subs = tmp_path / "subs"
+    submission(subs / "alice.ipynb", {"11": GOOD_11, "12": GOOD_12})
+    submission(subs / "mallory.ipynb", {"11": GOOD_11, "12": GOOD_12,
+                                        "E": "return np.sum(nu * nu, -1)"})
+    paths = sorted(str(p) for p in subs.glob("*.ipynb"))
+    book = tmp_path / "g.csv"
+    assert cli_main(["assignment", "grade", *paths, "--source", str(src), "--gradebook",
+                     str(book)]) == 0
+    rows = {r["student"]: r for r in csv.DictReader(book.open())}
+    assert list(rows["alice"])[:5] == ["student", "eq_11", "eq_12", "total", "max_total"]
+    assert {r["max_total"] for r in rows.values()} == {"8"}
+    msgs = (tmp_path / "g_messages.csv").read_text()
+    assert "mallory,%s,E,0,0,not graded: Eq. (E) is not part of the assignment" % paths[1] in msgs
+    # without the reference notebooks: the equations at least half the class answers
+    submission(subs / "carol.ipynb", {"11": GOOD_11, "12": GOOD_12})
+    paths = sorted(str(p) for p in subs.glob("*.ipynb"))
+    assert cli_main(["assignment", "grade", *paths, "--gradebook", str(book)]) == 0
+    rows = list(csv.DictReader(book.open()))
+    assert len(rows) == 3 and "eq_E" not in rows[0] and {r["max_total"] for r in rows} == {"6"}
+    assert "not counted: Eq. (E) is not part of the assignment" in (
+        tmp_path / "g_messages.csv").read_text()
+
+
+def test_a_submission_that_breaks_the_grader_scores_zero_and_the_run_goes_on(
+        class_dir, tmp_path, monkeypatch, capsys):
+    import importlib
+
+    grade_mod = importlib.import_module("hkrl_edu.grading.grade")
+    real = grade_mod.grade
+
+    def flaky(path, **kwargs):
+        if "bob" in str(path):
+            raise RecursionError("maximum recursion depth exceeded")
+        return real(path, **kwargs)
+
+    monkeypatch.setattr(grade_mod, "grade", flaky)
+    subs = sorted(str(p) for p in (class_dir / "submissions").glob("*.ipynb"))
+    book = tmp_path / "g.csv"
+    assert cli_main(["assignment", "grade", *subs, "--gradebook", str(book)]) == 0
+    rows = {r["student"]: r for r in csv.DictReader(book.open())}
+    assert rows["alice"]["total"] == "6" and rows["bob"]["total"] == "0", rows
+    assert rows["bob"]["max_total"] == rows["alice"]["max_total"] == "6"
+    msgs = (tmp_path / "g_messages.csv").read_text()
+    assert "the grader failed on this submission (RecursionError" in msgs
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["g.csv", "g_messages.csv"]  # no temp

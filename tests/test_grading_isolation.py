@@ -426,3 +426,14 @@ def test_the_seccomp_program_is_well_formed():
         prog = seccomp_program(machine)
         assert prog is not None and len(prog) % 8 == 0 and len(prog) // 8 < 32
     assert seccomp_program("sparc") is None
+
+
+def test_memory_exhaustion_costs_that_equation_only(tmp_path):
+    sub = submission(tmp_path / "s.ipynb", {
+        "4": "big = np.ones((10**5, 10**5))\nreturn big[0, 0] * r",       # 80 GB: over the limit
+        "E": "return np.sum(np.asarray(nu) ** 2, axis=-1)",
+    })
+    rep = grade(sub, timeout=20)
+    assert rep["4"].points == 0 and "raised MemoryError" in rep["4"].message, rep.table()
+    assert "ran out of memory" in rep["4"].message
+    assert rep["E"].points == 3, rep.table()
