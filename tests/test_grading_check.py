@@ -163,3 +163,12 @@ def test_a_cell_that_fails_before_its_def_is_named_in_the_message():
     msg = info.value.result.message
     assert msg.startswith("error_from_shift is not defined")
     assert "(note: the exercise cell raised NameError: name 'rng' is not defined" in msg
+
+
+def test_a_proxy_to_the_reference_earns_nothing_outside_the_grader():
+    """A student who wraps the reference in the grader's Proxy (in a notebook kernel)."""
+    from hkrl_edu.grading.check import Proxy
+
+    proxy = Proxy(LocalTarget(exercise_functions("E")), "error_from_shift")
+    res = _check("E", proxy)
+    assert res.points == 0 and "a grader's Proxy" in res.message

@@ -330,7 +330,10 @@ def _resolve(label: str, func, timeout: float):
     """``(target, names, early CheckResult or None)`` for a function, a Proxy or source text."""
     registered = EQUATIONS[label].func.__name__
     extras = {n: n for n in cases.extra_functions(label)}
-    if isinstance(func, Proxy):
+    if isinstance(func, Proxy):  # the grader's hidden tests, calling into a submission's sandbox
+        if not (cases._HIDDEN_SEED and isinstance(func.target, Submission)):
+            return None, {}, (f"{func.name} is a grader's Proxy, not a function of yours: define "
+                              f"{registered} with def in your code")
         return func.target, {**extras, registered: func.name}, None
     if isinstance(func, str):
         sub = _submission_for([(func, f"<Eq. ({label}) exercise>")], timeout)
