@@ -98,7 +98,7 @@ def test_an_exercise_outside_the_assignment_changes_nobody_s_maximum(tmp_path, c
     assert list(rows["alice"])[:5] == ["student", "eq_11", "eq_12", "total", "max_total"]
     assert {r["max_total"] for r in rows.values()} == {"8"}
     msgs = (tmp_path / "g_messages.csv").read_text()
-    assert "mallory,%s,E,0,0,not graded: Eq. (E) is not part of the assignment" % paths[1] in msgs
+    assert f"mallory,{paths[1]},E,0,0,not graded: Eq. (E) is not part of the assignment" in msgs
     # without the reference notebooks: the equations at least half the class answers
     submission(subs / "carol.ipynb", {"11": GOOD_11, "12": GOOD_12})
     paths = sorted(str(p) for p in subs.glob("*.ipynb"))
