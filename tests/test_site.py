@@ -85,7 +85,7 @@ def test_every_label_has_a_row_with_function_and_test(source):
     rows = _rows(source)
     assert list(rows) == list(EQUATIONS), "rows must be the registry's labels, in its order"
     targets = set(re.findall(r"^\((eqtest-[a-z0-9-]+)\)=$", source, flags=re.M))
-    tests_text = {p.name: p.read_text(encoding="utf-8") for p in (ROOT / "tests").glob("test_*.py")}
+    tests_text = {p.name: p.read_text(encoding="utf-8") for p in (ROOT / "tests").rglob("test_*.py")}
     for label, row in rows.items():
         eq = EQUATIONS[label]
         assert f"{{py:func}}`{eq.name}`" in row, f"Eq. ({label}): row does not name {eq.name}"
@@ -98,6 +98,15 @@ def test_every_label_has_a_row_with_function_and_test(source):
             assert target in targets, f"Eq. ({label}): test link {target} has no target on the page"
             assert any(re.search(rf"^def {name}\(", text, flags=re.M)
                        for text in tests_text.values()), f"Eq. ({label}): no test {name}"
+
+
+def test_the_tests_code_is_included_from_existing_files(source):
+    includes = re.findall(r"^```\{literalinclude\} \.\./(\S+)\n:pyobject: (\w+)$", source, flags=re.M)
+    assert includes, "the page includes no test code"
+    for path, name in includes:
+        assert (ROOT / path).is_file(), f"the page includes {path}, which does not exist"
+        assert re.search(rf"^def {name}\(", (ROOT / path).read_text(encoding="utf-8"), flags=re.M), \
+            f"{path} has no test {name}"
 
 
 def test_every_label_links_its_notebook_section(source):

@@ -141,6 +141,21 @@ def sync_notebooks(docs: Path, root: Path = ROOT) -> list[Path]:
 # the equation map
 
 
+def test_file(file: str, root: Path = ROOT) -> str:
+    """The path under the repository of a test file the map names by its file name (the names
+    are unique across ``tests/`` and its folders).
+
+    Raises
+    ------
+    ValueError
+        If no file or several files under ``tests/`` have that name.
+    """
+    found = sorted((Path(root) / "tests").rglob(file))
+    if len(found) != 1:
+        raise ValueError(f"test file must be one file under tests/, got {len(found)} named {file!r}")
+    return found[0].relative_to(root).as_posix()
+
+
 def test_target(test: str) -> str:
     """The page label of a test ``"test_x.py::test_name"`` on the equation map."""
     file, _, name = test.partition("::")
@@ -217,12 +232,13 @@ def equation_map_source(root: Path = ROOT) -> str:
             seen.setdefault(t, []).append(r["label"])
     for test, labels in seen.items():
         file, _, name = test.partition("::")
+        path = test_file(file, root)
         eqs = ", ".join(f"({lab})" for lab in labels)
         out += [
             f"({test_target(test)})=",
-            f"**`{name}`** in `tests/{file}` checks Eq. {eqs}:",
+            f"**`{name}`** in `{path}` checks Eq. {eqs}:",
             "",
-            f"```{{literalinclude}} ../tests/{file}",
+            f"```{{literalinclude}} ../{path}",
             f":pyobject: {name}",
             ":language: python",
             "```",

@@ -93,7 +93,7 @@ def _prepare(app: Sphinx, config) -> None:
 def _depend_on_sources(app: Sphinx) -> None:
     """Re-read the current generated page when the notebooks, tests or package change."""
     root = hkrl_pages.ROOT
-    paths = [*hkrl_pages.notebook_sources(root), *sorted((root / "tests").glob("test_*.py")),
+    paths = [*hkrl_pages.notebook_sources(root), *sorted((root / "tests").rglob("test_*.py")),
              *sorted((root / "hkrl_edu").rglob("*.py")), root / "hkrl_edu" / "equation_map.json"]
     for path in paths:
         app.env.note_dependency(str(path))
@@ -119,6 +119,12 @@ def _fill(app: Sphinx, docname: str, source: list[str]) -> None:
         pages = sorted(p.stem for p in Path(app.srcdir).glob("*.md")
                        if p.stem != app.config.root_doc and p.stem not in named)
         source[0] = source[0].replace(MORE_MARK, "\n".join(pages))
+
+
+def _outdated(app: Sphinx, env, added, changed, removed) -> list[str]:
+    """The index is re-read on every build: its last toctree lists the pages no toctree names,
+    which a new page changes without touching the index."""
+    return [app.config.root_doc]
 
 
 def _equation_math(app: Sphinx, what: str, name: str, obj, options, lines: list[str]) -> None:
@@ -185,6 +191,7 @@ def setup(app: Sphinx) -> dict:
     _hold_docstring_markup(app)
     app.connect("config-inited", _prepare)
     app.connect("source-read", _fill)
+    app.connect("env-get-outdated", _outdated)
     app.connect("autodoc-process-docstring", _equation_math)
     app.connect("missing-reference", _missing)
     app.connect("build-finished", _check_sources)
