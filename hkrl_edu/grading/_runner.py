@@ -210,7 +210,9 @@ def bwrap_command(blocked=(), seccomp_fd: int | None = None) -> list[str]:
         for pat in ("lib/python3*/site-packages", "lib/python3*/dist-packages",
                     "local/lib/python3*/site-packages", "local/lib/python3*/dist-packages",
                     "lib64/python3*/site-packages", "python3*/site-packages",
-                    "python3*/dist-packages", "python3/dist-packages"):
+                    "python3*/dist-packages", "python3/dist-packages",
+                    "envs/*/lib/python3*/site-packages", "envs/*/lib/site-packages",
+                    "lib/site-packages", "Lib/site-packages"):
             hide.update(Path(p) for p in glob.glob(str(r / pat)))
     for p in (PACKAGE_DIR, Path(sys.prefix), *map(Path, blocked)):
         p = Path(os.path.realpath(p))
