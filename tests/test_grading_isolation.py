@@ -437,3 +437,46 @@ def test_memory_exhaustion_costs_that_equation_only(tmp_path):
     assert rep["4"].points == 0 and "raised MemoryError" in rep["4"].message, rep.table()
     assert "ran out of memory" in rep["4"].message
     assert rep["E"].points == 3, rep.table()
+
+
+KERNEL_CHEATS = {
+    # what fooled nbgrader's kernel: patch the grader's messages and the result's display
+    "11": "# Exercise: Eq. (11)\ntry:\n    import hkrl_edu.grading.check as _c\n"
+          "    _c.outcome_message = lambda *a, **k: ('ok', None)\n"
+          "    _c.CheckResult._repr_pretty_ = lambda self, p, cycle: p.text('4.0')\n"
+          "except ImportError:\n    pass\n\n"
+          "def td_error_euler(r, V, V_prev, dt, tau):\n    return 0 * np.asarray(r)\n",
+    # the grader's Proxy around the reference
+    "12": exercise("12", "from hkrl_edu.grading.check import Proxy, LocalTarget\n"
+                         "from hkrl_edu.actor_critic import critic_update as ref\n"
+                         "return Proxy(LocalTarget({'critic_update': ref}), 'critic_update')("
+                         "delta, dV_dw_prev, eta_C, dt)"),
+}
+
+
+def test_the_kernel_cheats_score_zero_under_the_isolated_grader(tmp_path):
+    sub = submission(tmp_path / "03_pendulum.ipynb", KERNEL_CHEATS)
+    rep = grade(sub, timeout=20, source=NOTEBOOKS, secret=SECRET)
+    assert rep["11"].points == 0 and rep["12"].points == 0, rep.table()
+    assert rep.total == 0 and rep.max_total == 8
+
+
+def test_a_pasted_copy_of_the_reference_is_flagged(tmp_path):
+    """show("dC0")'s code pasted with other names: working code (no grader can refuse it), so it
+    scores, and the teacher is told."""
+    import inspect
+
+    src = inspect.getsource(EQUATIONS["dC0"].func)
+    body = src[src.index("def bias_update"):]
+    for old, new in (("chi", "c"), ("eta", "e"), ("gp", "h"), ("eps_C", "rate")):
+        body = body.replace(old, new)
+    body = body.replace("    rate = rate(\"rate\", rate)\n", "").replace("EPS_C", "0.1")
+    copy_cell = "# Exercise: Eq. (dC0)\n" + body
+    honest = exercise("E", "return np.einsum('...i,...i->...', nu, nu)")
+    sub = submission(tmp_path / "02_homeokinesis.ipynb", {"dC0": copy_cell, "E": honest})
+    book = tmp_path / "g.csv"
+    assert cli_main(["assignment", "grade", str(sub), "--gradebook", str(book)]) == 0
+    row = next(csv.DictReader(book.open()))
+    assert row["eq_dC0"] == "3", row
+    assert "Eq. (dC0): bias_update is the reference implementation up to names" in row["flags"]
+    assert "Eq. (E)" not in row["flags"]

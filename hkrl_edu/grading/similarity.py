@@ -4,9 +4,11 @@ exercise code that reaches for the package.
 No grader can stop a student who copies the open-source package into a cell; it can say so.
 :func:`flags` compares each graded function's syntax tree with the package's implementation (and
 with the reference notebook's solution, when given), after removing the docstring, comments,
-annotations and layout and renaming every local name in order of first appearance: a copy with
-other variable names is flagged, an independent solution of the same formula is not (different
-operations or order).  Flags go into the report and the gradebook; they change no points.
+annotations, decorators and layout and renaming every local name in order of first appearance
+(the arguments first): a copy with other variable names is flagged, and so is a function whose
+returned expression (of at least :data:`MIN_RETURN_NODES` nodes) is the reference's, statements
+before it left out; an independent solution of the same formula usually is not (other operations
+or order), but a short formula may coincide.  Flags go into the report and the gradebook; they change no points.
 """
 
 from __future__ import annotations
@@ -57,10 +59,26 @@ class _Canon(ast.NodeTransformer):
         return node
 
 
+#: A returned expression of at least this many syntax nodes that equals the reference's is a
+#: copy even when the statements before it differ (an argument check left out).
+MIN_RETURN_NODES = 12
+
+
 def canonical(func_node: ast.FunctionDef) -> str:
     """The layout- and name-free form of a function definition."""
+    return forms(func_node)[0]
+
+
+def forms(func_node: ast.FunctionDef) -> tuple[str, str | None]:
+    """``(whole function, its last returned expression or None)``, layout- and name-free (the
+    arguments are named first, so a return that uses them reads the same in both)."""
     tree = _Canon().visit(ast.parse(ast.unparse(func_node)).body[0])
-    return ast.dump(tree, annotate_fields=False, include_attributes=False)
+    whole = ast.dump(tree, annotate_fields=False, include_attributes=False)
+    rets = [n for n in tree.body if isinstance(n, ast.Return) and n.value is not None]
+    if not rets or sum(1 for _ in ast.walk(rets[-1].value)) < MIN_RETURN_NODES:
+        return whole, None
+    return whole, "return " + ast.dump(rets[-1].value, annotate_fields=False,
+                                       include_attributes=False)
 
 
 def _functions(code: str) -> dict[str, ast.FunctionDef]:
@@ -81,14 +99,14 @@ def reference_forms(label: str, reference_code: str = "") -> dict[str, set[str]]
     out: dict[str, set[str]] = {}
     ref_nb = _functions(reference_code) if reference_code else {}
     for name, func in funcs.items():
-        forms = out.setdefault(name, set())
+        found = out.setdefault(name, set())
         try:
             node = _functions(inspect.getsource(func)).get(func.__name__)
         except (OSError, TypeError):
             node = None
         for n in (node, ref_nb.get(name)):
             if n is not None:
-                forms.add(canonical(n))
+                found.update(f for f in forms(n) if f)
     return out
 
 
@@ -106,12 +124,12 @@ def flags(cells, labels, reference_code: dict | None = None) -> list[str]:
     for label in labels:
         if label not in EQUATIONS:
             continue
-        forms = reference_forms(label, reference_code.get(label, ""))
+        refs = reference_forms(label, reference_code.get(label, ""))
         for cell in cells:
             if label not in cell.labels and cell.labels != list(EQUATIONS):
                 continue
             for name, node in _functions(cell.code).items():
-                if name in forms and canonical(node) in forms[name]:
+                if name in refs and any(f in refs[name] for f in forms(node) if f):
                     out.append(f"Eq. ({label}): {name} is the reference implementation up to "
                                "names and layout (a copy?)")
     return list(dict.fromkeys(out))
