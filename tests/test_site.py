@@ -88,7 +88,7 @@ def test_every_label_has_a_row_with_function_and_test(source):
     tests_text = {p.name: p.read_text(encoding="utf-8") for p in (ROOT / "tests").rglob("test_*.py")}
     for label, row in rows.items():
         eq = EQUATIONS[label]
-        assert f"{{py:func}}`{eq.name}`" in row, f"Eq. ({label}): row does not name {eq.name}"
+        assert f"{{py:func}}`~{eq.name}`" in row, f"Eq. ({label}): row does not name {eq.name}"
         mod, qual = eq.func.__module__, eq.func.__qualname__
         assert f'href="_modules/{mod.replace(".", "/")}.html#{qual}"' in row, \
             f"Eq. ({label}): no source link"

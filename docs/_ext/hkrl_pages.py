@@ -206,7 +206,7 @@ def equation_map_source(root: Path = ROOT) -> str:
         f"function's source, and to the test that checks its mathematics (the tests' code is "
         f"[below](#the-tests)). The same table is printed by `hkrl-edu equations`.",
         "",
-        "| Eq. | notebook section | function | source | test | formula |",
+        "| Eq. | notebook section | function (API) | source | test | formula |",
         "|---|---|---|---|---|---|",
     ]
     for r in rows:
@@ -215,9 +215,10 @@ def equation_map_source(root: Path = ROOT) -> str:
         sections = "<br>".join(
             f"[{nb.split('_')[0]} · {_cell(heading)}]({NOTEBOOK_COPY_DIR}/{nb}#{anchor})"
             for nb, heading, anchor in r["sections"]) or "-"
+        module_file = r["source"].split("#")[0].removeprefix("_modules/").replace(".html", ".py")
         out.append(
-            f"| ({r['label']}) | {sections} | {{py:func}}`{r['function']}` "
-            f"| <a href=\"{r['source']}\">source</a> | {tests} | ${_cell(r['latex'])}$ |")
+            f"| ({r['label']}) | {sections} | {{py:func}}`~{r['function']}` "
+            f"| <a href=\"{r['source']}\">{module_file}</a> | {tests} | ${_cell(r['latex'])}$ |")
     out += [
         "",
         "## The tests",
