@@ -203,11 +203,15 @@ def equation_map_source(root: Path = ROOT) -> str:
         f"the `@equation` decorator (`hkrl_edu.equations`). This page is generated from that "
         f"registry when the site is built: each of the {len(rows)} labels links to the notebook "
         f"section that derives it, to its function in the [API reference](api.md), to the "
-        f"function's source, and to the test that checks its mathematics (the tests' code is "
-        f"[below](#the-tests)). The same table is printed by `hkrl-edu equations`.",
+        f"function's source, and to the test that checks its mathematics; the formulas and the tests' "
+        f"code are [below](#the-formulas). The same table is printed by `hkrl-edu equations`.",
         "",
-        "| Eq. | notebook section | function (API) | source | test | formula |",
-        "|---|---|---|---|---|---|",
+        "```{table}",
+        ":class: hkrl-eqmap",
+        ":widths: auto",
+        "",
+        "| Eq. | notebook section | function (API) | source | test |",
+        "|---|---|---|---|---|",
     ]
     for r in rows:
         tests = "<br>".join(f"{{ref}}`{t.partition('::')[2]} <{test_target(t)}>`"
@@ -218,7 +222,12 @@ def equation_map_source(root: Path = ROOT) -> str:
         module_file = r["source"].split("#")[0].removeprefix("_modules/").replace(".html", ".py")
         out.append(
             f"| ({r['label']}) | {sections} | {{py:func}}`~{r['function']}` "
-            f"| <a href=\"{r['source']}\">{module_file}</a> | {tests} | ${_cell(r['latex'])}$ |")
+            f"| <a href=\"{r['source']}\">{module_file}</a> | {tests} |")
+    out += ["```", "", "## The formulas", "",
+            "As the `@equation` decorators register them, in the paper's notation "
+            "(`hkrl_edu.equations.EQUATIONS[label].latex`).", ""]
+    for r in rows:
+        out += [f"Eq. ({r['label']}): {r['summary']}", f": $${r['latex']}$$", ""]
     out += [
         "",
         "## The tests",

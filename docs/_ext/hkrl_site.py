@@ -94,7 +94,8 @@ def _depend_on_sources(app: Sphinx) -> None:
     """Re-read the current generated page when the notebooks, tests or package change."""
     root = hkrl_pages.ROOT
     paths = [*hkrl_pages.notebook_sources(root), *sorted((root / "tests").rglob("test_*.py")),
-             *sorted((root / "hkrl_edu").rglob("*.py")), root / "hkrl_edu" / "equation_map.json"]
+             *sorted((root / "hkrl_edu").rglob("*.py")), root / "hkrl_edu" / "equation_map.json",
+             Path(hkrl_pages.__file__), Path(__file__)]  # and the generators themselves
     for path in paths:
         app.env.note_dependency(str(path))
 
