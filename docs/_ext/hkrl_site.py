@@ -46,8 +46,9 @@ class DocstringMarkup(_logging.Filter):
 
     The docstrings are written for ``help()``: plain text with ASCII formulas (``|z|``, ``a * b``,
     Markdown-style tables), which reStructuredText reads as substitutions, emphasis or line
-    blocks.  Their complaints are written to ``docs/_build/docstring_markup.txt`` instead of
-    failing the build; every other warning still does.  ``HKRL_DOCS_STRICT_DOCSTRINGS=1`` counts
+    blocks.  Their complaints, for the docstrings read in this build (a fresh build reads them
+    all), are written to ``docs/_build/docstring_markup.txt`` instead of failing the build; every
+    other warning still does.  ``HKRL_DOCS_STRICT_DOCSTRINGS=1`` counts
     them as warnings again.
     """
 
