@@ -280,7 +280,7 @@ def run_hexapod(cfg: HexapodConfig, out, *, executor=None, workers: int = 1, res
     atomic_write(meta_path, json.dumps(meta, indent=2).encode())
     from hkrl_edu import plotting
 
-    plotting.plot_hexapod(data, out / "hexapod.png")
+    plotting.plot_hexapod(data, out / "hexapod.png", cfg=cfg)
     return summary
 
 
