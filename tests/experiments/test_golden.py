@@ -21,7 +21,22 @@ from _golden import (
 )
 
 
+def _this_machine_is_the_golden_one() -> None:
+    """Bitwise equality holds per machine (numpy's SIMD kernels differ between CPUs): on another
+    machine the golden files must first be re-recorded from the reference commit (machine.json
+    says how). Skipped with that instruction rather than failed, so a new machine is not a red
+    suite; the skip reason is shown by ``-ra``."""
+    from hkrl_edu.experiments.runner import machine_info
+
+    ref = json.loads((GOLDEN / "machine.json").read_text())
+    here = machine_info()
+    if (here["cpu"], here["numpy_simd"]) != (ref["cpu"], ref["numpy_simd"]):
+        pytest.skip(f"golden files are from {ref['cpu']} {ref['numpy_simd']}, this is "
+                    f"{here['cpu']} {here['numpy_simd']}: {ref['note']}")
+
+
 def _same(out, name: str, task: str) -> None:
+    _this_machine_is_the_golden_one()
     assert (out / f"{task}.csv").read_text() == (GOLDEN / f"{name}.csv").read_text()
     assert learner_digest(out / "parts") == json.loads((GOLDEN / f"{name}.digest.json").read_text())
 
