@@ -194,6 +194,11 @@ def pendulum_job(cfg: PendulumConfig, controller: str, start: int, size: int, ou
 def run_pendulum(cfg: PendulumConfig, out, *, executor=None, workers: int = 1,
                  resume: bool = False, force: bool = False, progress: bool = True) -> dict:
     """Run Fig. 2 as configured; write CSV, JSON and figure to ``out``; return the summary."""
+    # everything a job builds, built once first: a value the task or a learner refuses is refused
+    # before the results folder is touched
+    cfg.batch_env(0, 1)
+    for c in cfg.controllers:
+        cfg.learner(c, 1)
     out = prepare_out(Path(out), resume, force, "pendulum")
     _check_resume_config(out, "pendulum", cfg)
     jobs = [(cfg, c, start, size) for c, start, size in cfg.jobs()]

@@ -234,6 +234,11 @@ class Occupancy:
 def run_hexapod(cfg: HexapodConfig, out, *, executor=None, workers: int = 1, resume: bool = False,
                 force: bool = False, progress: bool = True) -> dict:
     """Run Fig. 4 as configured; write CSV, JSON and figure to ``out``; return the summary."""
+    # everything a job builds, built once first: a value the env or a learner refuses is refused
+    # before the results folder is touched
+    cfg.env().close()
+    for c in cfg.controllers:
+        cfg.learner(c, 1)
     out = prepare_out(Path(out), resume, force, "hexapod")
     _check_resume_config(out, "hexapod", cfg)
     jobs = [(cfg, c, start, size) for c, start, size in cfg.jobs()]

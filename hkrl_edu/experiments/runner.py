@@ -83,8 +83,23 @@ def _set_rng_state(rng, state):
     rng.bit_generator.state = state
 
 
+#: What a results folder of either task holds: ``--force`` removes exactly these.
+_RESULT_NAMES = tuple(f"{t}.{ext}" for t in ("pendulum", "hexapod")
+                      for ext in ("config.json", "csv", "json", "png")) + ("parts",)
+
+
+def _say(message: str) -> None:
+    print(message, file=sys.stderr, flush=True)
+
+
 def prepare_out(out: Path, resume: bool, force: bool, task: str) -> Path:
-    """Check the results folder: never overwrite existing results without --resume or --force."""
+    """Check the results folder: never overwrite existing results without --resume or --force.
+
+    ``--force`` starts over whatever the folder holds: it removes every result of either task
+    (``parts/``, ``<task>.config.json``, ``.csv``, ``.json``, ``.png``) and says what it removed;
+    other files are left alone. ``--resume`` refuses a folder that holds the other task's run,
+    and says so when there is nothing to resume (the run then starts fresh).
+    """
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise ValueError(f"--out must be a folder, but {out} is a file")
@@ -92,12 +107,27 @@ def prepare_out(out: Path, resume: bool, force: bool, task: str) -> Path:
     if existing and not (resume or force):
         raise ValueError(f"--out {out} already holds results; pass --resume to continue them or "
                          "--force to overwrite them")
+    other = "hexapod" if task == "pendulum" else "pendulum"
+    if resume and out.exists() and not (out / f"{task}.config.json").exists() \
+            and (out / f"{other}.config.json").exists():
+        raise ValueError(f"--resume: {out} holds a {other} run ({other}.config.json), not a "
+                         f"{task} one; resume it with `hkrl-edu {other} --resume`, or choose "
+                         "another --out")
+    if resume and not (out / f"{task}.config.json").exists():
+        _say(f"--resume: {out} holds no {task} run to continue; starting a new one there")
     if force and out.exists():
-        for p in (out / "parts", out / f"{task}.csv", out / f"{task}.json", out / f"{task}.png"):
-            if p.is_dir():
-                shutil.rmtree(p)
-            elif p.exists():
-                p.unlink()
+        removed = []
+        for name in _RESULT_NAMES:
+            path = out / name
+            if path.is_dir():
+                shutil.rmtree(path)
+            elif path.exists():
+                path.unlink()
+            else:
+                continue
+            removed.append(name + ("/" if name == "parts" else ""))
+        if removed:
+            _say(f"--force: removed {', '.join(removed)} from {out}")
     (out / "parts").mkdir(parents=True, exist_ok=True)
     return out
 
