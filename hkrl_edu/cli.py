@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from pathlib import Path
 
@@ -246,14 +247,23 @@ def _main(args) -> int:
     except ValueError as exc:
         print(f"hkrl-edu {args.command}: error: {exc}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print("\ninterrupted; continue with --resume", file=sys.stderr)
-        return 130
     except BrokenPipeError:  # output piped into e.g. `head`, which closed early
         import os
 
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
+    except OSError as exc:  # a folder under a file, no permission, a full disk: one line, no trace
+        import errno
+
+        what = exc.strerror or type(exc).__name__
+        if exc.errno == errno.ENOSPC:
+            what += " (the disk is full: free space, then continue with --resume)"
+        where = f": {exc.filename}" if exc.filename else ""
+        print(f"hkrl-edu {args.command}: error: {what}{where}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("\ninterrupted; continue with --resume", file=sys.stderr)
+        return 130
 
 
 def _dispatch(args) -> int | None:
@@ -378,6 +388,23 @@ _VIDEOS = {
 }
 
 
+def _check_writable_file(option: str, path: Path) -> None:
+    """Refuse, before any work, an output file that cannot be written: a folder, a path under a
+    file, or a folder without write permission."""
+    if path.is_dir():
+        raise ValueError(f"{option} {path} is a folder; give a file name such as {path / 'out.gif'}")
+    parent = path.parent if str(path.parent) else Path(".")
+    for p in [parent, *parent.parents]:
+        if p.exists():
+            if not p.is_dir():
+                raise ValueError(f"{option} {path}: {p} is a file, not a folder")
+            if not os.access(p, os.W_OK):
+                raise ValueError(f"{option} {path}: the folder {p} is not writable")
+            break
+    if path.exists() and not os.access(path, os.W_OK):
+        raise ValueError(f"{option} {path} exists and is not writable")
+
+
 def cli_video(args) -> int:
     """``hkrl-edu video``: a checkpoint's learned behaviour, or the free / scripted motion."""
     row, scripted, learned = _VIDEOS[args.task]
@@ -386,6 +413,9 @@ def cli_video(args) -> int:
             raise ValueError(f"--{other_row} applies to the {other}, not to the {args.task} "
                              f"(use --{row})")
     kw = {} if args.seconds is None else {"seconds": args.seconds}
+    _check_writable_file("--out", Path(args.out))
+    if args.checkpoint is not None and not Path(args.checkpoint).is_file():
+        raise ValueError(f"--checkpoint must be an existing file, got {args.checkpoint}")
     if args.checkpoint is None:
         given = [f"--{n}" for n in ("run", "experiment", "policy") if getattr(args, n) is not None]
         if given:

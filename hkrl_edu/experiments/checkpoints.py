@@ -47,19 +47,45 @@ def write_row_checkpoint(path: Path, rows: dict) -> None:
     atomic_write(path, pickle.dumps({"rows": rows}, protocol=pickle.HIGHEST_PROTOCOL))
 
 
+def load_pickle(path: Path) -> dict:
+    """A checkpoint file's dict, or a ValueError naming the file when it cannot be one (empty,
+    truncated by an interruption, or not a checkpoint at all)."""
+    path = Path(path)
+    try:
+        ck = pickle.loads(path.read_bytes())
+    except (pickle.UnpicklingError, EOFError, AttributeError, ImportError, IndexError,
+            TypeError, ValueError, KeyError, MemoryError) as exc:
+        raise ValueError(f"{path} is not a readable checkpoint ({type(exc).__name__}: "
+                         f"{str(exc)[:80] or 'empty or truncated'}); a checkpoint cut short by an "
+                         "interruption or a full disk cannot be continued: remove it (and its .csv "
+                         "part) to run that job again, or use --force") from exc
+    if not isinstance(ck, dict):
+        raise ValueError(f"{path} is not a checkpoint (it holds a {type(ck).__name__}, not a dict)")
+    return ck
+
+
 def _part_lines(csv_path: Path, rows: dict) -> dict:
     """Each row's first ``trial`` lines in a CSV part (lines past the checkpoint are dropped)."""
     by_row = {idx: [] for idx in rows}
-    with open(csv_path) as fh:
-        next(fh, None)
-        for line in fh:
-            fields = line.rstrip("\n").split(",")
-            if len(fields) != 4 or not line.endswith("\n"):
-                continue  # empty, or cut short by an interruption (always past the checkpoint)
-            line = line.rstrip("\n")
-            idx = int(fields[1])
-            if idx in by_row and len(by_row[idx]) < rows[idx]["trial"]:
-                by_row[idx].append(line)
+    try:
+        with open(csv_path, encoding="utf-8") as fh:
+            next(fh, None)
+            for n, line in enumerate(fh, start=2):
+                fields = line.rstrip("\n").split(",")
+                if len(fields) != 4 or not line.endswith("\n"):
+                    continue  # empty, or cut short by an interruption (always past the checkpoint)
+                line = line.rstrip("\n")
+                try:
+                    idx = int(fields[1])
+                    float(fields[3])
+                except ValueError:
+                    raise ValueError(f"{csv_path}, line {n}: not controller,index,trial,value "
+                                     f"({line[:60]!r})") from None
+                if idx in by_row and len(by_row[idx]) < rows[idx]["trial"]:
+                    by_row[idx].append(line)
+    except UnicodeDecodeError as exc:
+        raise ValueError(f"{csv_path}: not a text CSV part ({exc.reason} at byte {exc.start})") \
+            from exc
     for idx, lines in by_row.items():
         if len(lines) != rows[idx]["trial"]:
             raise ValueError(f"{csv_path} holds {len(lines)} finished trials of row {idx}, its "
@@ -76,7 +102,7 @@ def read_row_checkpoints(parts: Path, controller: str) -> dict:
     """
     best = {}
     for f in sorted(Path(parts).glob(f"{controller}_*.ckpt")):
-        rows = pickle.loads(f.read_bytes()).get("rows", {})
+        rows = load_pickle(f).get("rows", {})
         lines = _part_lines(f.with_suffix(".csv"), rows)
         for idx, row in rows.items():
             if idx not in best or row["progress"] > best[idx]["progress"]:
@@ -120,7 +146,7 @@ def checkpoint_rows(path) -> dict:
     to this format by ``analysis/convert_row_checkpoints.py``.)
     """
     path = Path(path)
-    ck = pickle.loads(path.read_bytes())
+    ck = load_pickle(path)
     if "rows" not in ck:
         raise ValueError(f"checkpoint must be a row checkpoint {{'rows': ...}}, got {path} with the "
                          f"keys {sorted(ck)} (convert it with analysis/convert_row_checkpoints.py)")

@@ -200,6 +200,9 @@ def run_pendulum(cfg: PendulumConfig, out, *, executor=None, workers: int = 1,
     for c in cfg.controllers:
         cfg.learner(c, 1)
     out = prepare_out(Path(out), resume, force, "pendulum")
+    if resume:  # every checkpoint read once first: a damaged one is named before anything runs
+        for c in cfg.controllers:
+            read_row_checkpoints(out / "parts", c)
     _check_resume_config(out, "pendulum", cfg)
     jobs = [(cfg, c, start, size) for c, start, size in cfg.jobs()]
     t0 = time.time()

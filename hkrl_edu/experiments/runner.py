@@ -68,11 +68,15 @@ def atomic_write(path: Path, data: bytes) -> None:
     """Write ``data`` to ``path`` atomically (temporary file, fsync, rename)."""
     path = Path(path)
     tmp = path.with_name(path.name + ".tmp")
-    with open(tmp, "wb") as fh:
-        fh.write(data)
-        fh.flush()
-        os.fsync(fh.fileno())
-    os.replace(tmp, path)
+    try:
+        with open(tmp, "wb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:  # a full disk, an interruption: no half-written .tmp is left behind
+        tmp.unlink(missing_ok=True)
+        raise
 
 
 def _rng_state(rng):
@@ -103,6 +107,11 @@ def prepare_out(out: Path, resume: bool, force: bool, task: str) -> Path:
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise ValueError(f"--out must be a folder, but {out} is a file")
+    for parent in out.parents:
+        if parent.exists():
+            if not parent.is_dir():
+                raise ValueError(f"--out {out}: {parent} is a file, not a folder")
+            break
     existing = out.exists() and any(out.iterdir())
     if existing and not (resume or force):
         raise ValueError(f"--out {out} already holds results; pass --resume to continue them or "
@@ -341,13 +350,22 @@ def merge_parts(out: Path, task: str, header: str, jobs: list) -> Path:
 def load_csv(path) -> dict:
     """Read a results CSV into {controller: array (n_index, n_trials)} of the value column."""
     data: dict = {}
-    with open(path) as fh:
-        next(fh)
-        for line in fh:
-            if not line.strip():
-                continue
-            c, e, t, v = line.strip().split(",")
-            data.setdefault(c, {}).setdefault(int(e), {})[int(t)] = float(v)
+    try:
+        with open(path, encoding="utf-8") as fh:
+            next(fh)
+            for n, line in enumerate(fh, start=2):
+                if not line.strip():
+                    continue
+                try:
+                    c, e, t, v = line.strip().split(",")
+                    data.setdefault(c, {}).setdefault(int(e), {})[int(t)] = float(v)
+                except ValueError as exc:
+                    raise ValueError(f"{path}, line {n}: not controller,index,trial,value "
+                                     f"({line.strip()[:60]!r})") from exc
+    except UnicodeDecodeError as exc:
+        raise ValueError(f"{path}: not a text CSV ({exc.reason} at byte {exc.start})") from exc
+    except StopIteration:
+        raise ValueError(f"{path}: empty, not a results CSV") from None
     out = {}
     for c, exps in data.items():
         n_t = max(max(ts) for ts in exps.values())
