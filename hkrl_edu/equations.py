@@ -287,8 +287,9 @@ def equation_map() -> dict[str, dict[str, object]]:
         return {}
 
 
-def table(markdown: bool = False) -> str:
-    """The registry as a table: label, function, test(s), notebook section(s) (from :data:`MAP_FILE`)."""
+def table(markdown: bool = False, width: int = 100) -> str:
+    """The registry as a table: label, function, test(s), notebook section(s) (from :data:`MAP_FILE`);
+    as plain text, one block per equation wrapped to ``width`` columns."""
     mapping = equation_map()
     rows = []
     for lab, eq in EQUATIONS.items():
@@ -300,8 +301,20 @@ def table(markdown: bool = False) -> str:
         for lab, name, tst, sec, latex in rows:
             out.append(f"| {lab} | ${latex}$ | `{name}` | {tst} | {sec} |")
         return "\n".join(out) + "\n"
-    w = max(len(r[1]) for r in rows) if rows else 10
-    out = [f"{'label':6} {'function':{w}}  test  |  notebook"]
+    # plain text for a terminal: one block per equation, wrapped to ``width`` columns
+    import textwrap
+
+    out = []
     for lab, name, tst, sec, _ in rows:
-        out.append(f"{lab:6} {name:{w}}  {tst}  |  {sec}")
+        out.append(f"{lab:6} {name}")
+        by_file: dict = {}
+        for t in tst.split(", "):
+            f, _, fn = t.partition("::")
+            by_file.setdefault(f, []).append(fn)
+        tests = "; ".join(f"{f}:: {', '.join(fns)}" if any(fns) else f
+                          for f, fns in by_file.items())
+        for key, text in (("test", tests), ("notebook", sec)):
+            out += textwrap.wrap(text, width, initial_indent=f"{'':7}{key + ':':10}",
+                                 subsequent_indent=" " * 17, break_on_hyphens=False,
+                                 break_long_words=False)
     return "\n".join(out)

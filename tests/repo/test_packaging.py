@@ -95,8 +95,8 @@ def test_installed_wheel_runs_equations_and_a_hexapod_step(wheel, tmp_path):
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
     table = subprocess.run([str(bindir / "hkrl-edu"), "equations"], cwd=work, env=env,
                            capture_output=True, text=True, timeout=120, check=True).stdout
-    assert re.search(r"^dC\s+hkrl_edu\.homeokinesis\.controller_update\s+test_homeokinesis\.py::",
-                     table, re.MULTILINE), table
+    assert re.search(r"^dC\s+hkrl_edu\.homeokinesis\.controller_update\n\s+test:\s+"
+                     r"test_homeokinesis\.py::\s+test_dC", table, re.MULTILINE), table
     assert "02_homeokinesis.ipynb" in table
     code = (
         "import numpy as np, hkrl_edu\n"

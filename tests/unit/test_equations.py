@@ -190,3 +190,13 @@ def test_table_lists_every_label():
     text = equations.table()
     for label, eq in EQUATIONS.items():
         assert eq.name in text
+
+
+def test_plain_table_fits_a_100_column_terminal_and_keeps_every_test():
+    text = equations.table()
+    assert max(len(line) for line in text.splitlines()) <= 100
+    flat = " ".join(text.split())
+    for entry in equations.equation_map().values():
+        for test in entry.get("tests", []):
+            module, _, name = test.partition("::")
+            assert f"{module}::" in flat and name in flat, test
