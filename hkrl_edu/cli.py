@@ -520,7 +520,7 @@ QUICKSTART_HEXAPOD_NOTE = """\
   so it was in each of the 20 independent classroom runs of docs/results.md ("A classroom run"),
   and in the first 200 trials of every run at full scale. Whether the homeokinetic probe (hk)
   overtakes it takes thousands of trials; that is what the decisive full-scale run (10 runs x 4000
-  trials per controller, judged by the test fixed in docs/results.md before its data) decides:"""
+  trials per controller, judged by the test fixed in docs/results.md before its data) tests."""
 
 
 _EXPERIMENTS = {"pendulum": cli_pendulum, "hexapod": cli_hexapod, "quickstart": cli_quickstart}
