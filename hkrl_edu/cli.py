@@ -324,8 +324,20 @@ def cli_pendulum(args) -> int:
 def _print_summary(task: str, summary: dict, unit: str) -> None:
     from hkrl_edu.experiments.stats import fmt_interval
 
+    def trials(w: str) -> str:
+        lo, _, hi = w.partition("-")
+        return f"trial {lo}" if lo == hi else f"trials {w}"
+
+    if task == "pendulum":
+        print("t_up: the seconds of a trial the pendulum spends within 45 degrees of upright; "
+              "a success is t_up > 10 s.")
+    else:
+        print("speed: the thorax's displacement over the last second, averaged over the trial "
+              "(m/s).")
+    print("Each value is the mean over runs of the trials' mean, +- the half-width of its "
+          "Student-t 95 % interval (n/a for one run).")
     for c, res in summary.items():
-        cells = ", ".join(f"trials {w}: {fmt_interval(v['mean'], v['ci95'])}"
+        cells = ", ".join(f"{trials(w)}: {fmt_interval(v['mean'], v['ci95'])}"
                           for w, v in res["windows"].items())
         print(f"{task} {c}: mean {unit} {cells}")
         if "trials_to_10_successes" in res:
@@ -338,7 +350,7 @@ def _print_summary(task: str, summary: dict, unit: str) -> None:
         if "test" in res:
             for w, tst in res["test"].items():
                 mw, ratio = tst["mann_whitney"], tst["ratio_of_means"]
-                print(f"  trials {w}: Mann-Whitney hk > rl U = {mw['U']:.1f}, p = {mw['p']:.4f} "
+                print(f"  {trials(w)}: Mann-Whitney hk > rl U = {mw['U']:.1f}, p = {mw['p']:.4f} "
                       f"(n = {mw['n_hk']} + {mw['n_rl']}); ratio of means {ratio['ratio']:.2f} "
                       f"[{ratio['ci95'][0]:.2f}, {ratio['ci95'][1]:.2f}]; "
                       f"{tst['hk_above_best_rl']}/{tst['n_hk']} hk runs above the best rl run")

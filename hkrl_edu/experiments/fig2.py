@@ -212,7 +212,8 @@ def run_pendulum(cfg: PendulumConfig, out, *, executor=None, workers: int = 1,
         prev_wall = json.loads(meta_path.read_text()).get("wall_time_s", 0.0)
     total = cfg.experiments * cfg.trials * len(cfg.controllers)
     run_jobs(pendulum_job, [j + (str(out), resume) for j in jobs], out, total,
-             executor=executor, workers=workers, progress=progress, desc="pendulum trials")
+             executor=executor, workers=workers, progress=progress,
+             desc=f"pendulum trials, {' + '.join(cfg.controllers)} together")
     csv_path = merge_parts(out, "pendulum", PENDULUM_HEADER, jobs)
     wall = prev_wall + time.time() - t0
     summary = summarise_pendulum(load_csv(csv_path), cfg)
@@ -231,8 +232,11 @@ def summarise_pendulum(data: dict, cfg: PendulumConfig) -> dict:
     (:func:`~hkrl_edu.experiments.stats.t_interval`), and trials until ten successes (Doya 2000)."""
     out = {}
     T = data[next(iter(data))].shape[1]
-    mid = max(1, T // 2)
-    windows = [(1, min(20, T)), (max(1, mid - 19), mid), (max(1, T - 19), T)]
+    # the first, middle and last of the figure's blocks (20 trials; T // 10 for a short run)
+    b = 20 if T >= 40 else max(1, T // 10)
+    nb = T // b
+    k = max(1, nb // 2)
+    windows = list(dict.fromkeys([(1, b), ((k - 1) * b + 1, k * b), ((nb - 1) * b + 1, nb * b)]))
     for c, arr in data.items():
         res = {"windows": {}}
         for lo, hi in windows:

@@ -268,7 +268,8 @@ def run_hexapod(cfg: HexapodConfig, out, *, executor=None, workers: int = 1, res
 
     try:
         run_jobs(hexapod_job, [j + (str(out), resume) for j in jobs], out, total,
-                 executor=executor, workers=workers, progress=progress, desc="hexapod trials",
+                 executor=executor, workers=workers, progress=progress,
+                 desc=f"hexapod trials, {' + '.join(cfg.controllers)} together",
                  on_poll=record_wall)
     finally:
         record_wall(every=0.0)

@@ -288,8 +288,10 @@ def run_jobs(func, jobs: list, out: Path, total_rows: int, *, executor=None, wor
 
         # on --resume the rows already written are the bar's start, so rate and ETA count only
         # this session's trials
+        # smoothing=0: the ETA is the average rate of the whole session, not of the last few
+        # updates (the first trials of a job are not typical of its rate)
         bar = tqdm(total=total_rows, initial=sum(_count_rows(p) for p in parts), desc=desc,
-                   unit="trial", dynamic_ncols=True)
+                   unit="trial", dynamic_ncols=True, smoothing=0.0)
     _STOP.clear()
     futures = []
     try:
