@@ -1,7 +1,7 @@
 """The site's generated pages, as MyST Markdown text: the equation map, the API pages, the
 assignment tables; and the copy of the notebooks into the site's source tree.
 
-Plain Python (no Sphinx import), so that ``tests/test_site.py`` can read the equation map's
+Plain Python (no Sphinx import), so that ``tests/repo/test_site.py`` can read the equation map's
 source without building the site.  ``hkrl_site.py`` (the Sphinx extension beside this file) puts
 the text into the build.
 
