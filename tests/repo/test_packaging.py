@@ -87,8 +87,10 @@ def test_installed_wheel_runs_equations_and_a_hexapod_step(wheel, tmp_path):
     bindir = _venv_seeing_this_environment(venv)
     python = bindir / "python"
     # the test environment's pip installs into the new venv (it has none of its own)
+    # --ignore-installed: the test environment's own hkrl-edu (visible through the .pth file)
+    # must not satisfy the requirement, or pip installs nothing and no hkrl-edu script appears
     subprocess.run([sys.executable, "-m", "pip", "--python", str(python), "install", "-q",
-                    "--no-deps", str(wheel)],
+                    "--no-deps", "--ignore-installed", str(wheel)],
                    check=True, capture_output=True, timeout=300)
     work = tmp_path / "elsewhere"
     work.mkdir()
