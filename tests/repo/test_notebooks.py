@@ -190,7 +190,15 @@ def test_kernel_colab_cell_and_scale_switch():
 # execution
 
 
-@pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.stem for p in NOTEBOOKS])
+#: The two notebooks that take most of a minute each (the hexapod's, and the variants'): they run
+#: with ``-m slow``, and the course site's build in .ci/run executes every notebook anyway (a cell
+#: that fails, or an assert in it, fails the build), so CI executes all six on every run.
+SLOW_NOTEBOOKS = ("04_hexapod", "05_beyond")
+
+
+@pytest.mark.parametrize("path", [pytest.param(p, marks=pytest.mark.slow)
+                                  if p.stem in SLOW_NOTEBOOKS else p for p in NOTEBOOKS],
+                         ids=[p.stem for p in NOTEBOOKS])
 def test_notebook_executes(path, tmp_path):
     nbformat = pytest.importorskip("nbformat")
     nbclient = pytest.importorskip("nbclient")
