@@ -15,7 +15,7 @@ Measures, in one run on this machine:
 4. behaviour: standing height, tripod gait speeds, random-command speeds, servo step response;
 5. with ``--step-study`` only: every check that depends on the physics step (standing for 60 s,
    servo step response, knee spring-damper stability, snapshot reset, check_env, speeds) and the
-   CPU per trial, side by side for several physics rates and solver iteration counts (issue 15).
+   CPU per trial, side by side for several physics rates and solver iteration counts.
    This replaces only its own section of the output file.
 
 Usage::
@@ -264,7 +264,7 @@ def servo_step(axis: int) -> dict:
 
 
 # ------------------------------------------------------------------------------------ step study
-# The physics step (issue 15): every check that depends on it, side by side for several
+# The physics step: every check that depends on it, side by side for several
 # (physics_hz, numSolverIterations[, knee_c]) settings.  `python benchmarks/bench_hexapod.py
 # --step-study` runs only this and splices its section into docs/benchmarks_hexapod.md.
 STUDY_CONFIGS = "400:50,100:50,100:50:i,200:50,200:40,200:35,400:25,800:50"
@@ -852,7 +852,7 @@ def main(argv=None) -> int:
     ap.add_argument("--out", default=str(ROOT / "docs" / "benchmarks_hexapod.md"),
                     help="markdown file to write (default docs/benchmarks_hexapod.md)")
     ap.add_argument("--step-study", action="store_true",
-                    help="run only the physics-step study (issue 15) and replace its section "
+                    help="run only the physics-step study and replace its section "
                          "in --out, keeping the rest of the file")
     ap.add_argument("--configs", default=STUDY_CONFIGS,
                     help="settings of the step study, PHYSICS_HZ:ITERATIONS[:KNEE_C] separated by "

@@ -7,7 +7,7 @@
    NGnet (features, output), the learning rules (TD error, critic, actor; HK updates) and the rest.
 2. Hexapod (Fig. 4): env.step alone against env.step + learner.step, measured side by side in the
    same process on the same trajectory length (the issue's target: the learner adds <= 15 %).
-3. Fig. 2's ratio (issue 14, section 3; ``--fig2-ratio`` runs this part alone): the Fig. 2 loop
+3. Fig. 2's ratio (``--fig2-ratio`` runs this part alone): the Fig. 2 loop
    (PendulumSwingUpBatch.step + Learner.step, B = 50) against the integration-only loop over the
    same steps (the env alone, replaying the commands the learner chose), interleaved, best of
    ``--repeats``, in wall and in CPU time (the CPU time of this process is the steadier figure on a

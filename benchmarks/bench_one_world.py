@@ -2,7 +2,7 @@
 
     python benchmarks/bench_one_world.py
 
-Issue 15 asks which measures faster for the batched runs. The robots stand passively (default
+Which is faster for the batched runs? The robots stand passively (default
 motors, 50 solver iterations, 10 ms steps), 5 m apart; both set-ups are stepped 400 times,
 interleaved, best of 3. The package uses one client per run: it measures the same, and only
 separate worlds keep each run's physics independent of the others, bit for bit.

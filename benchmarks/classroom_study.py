@@ -1,4 +1,4 @@
-"""Which short protocol orders rl and hk as the full Fig. 4 run does, and how often (issue 15 §4).
+"""Which short protocol orders rl and hk as the full Fig. 4 run does, and how often.
 
     # 1. collect: many independent short runs per controller (seed 1: not the decisive run's)
     hkrl-edu hexapod --runs 40 --trials 300 --set trial_duration=10 --set seed=1 \\
