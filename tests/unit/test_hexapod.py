@@ -320,7 +320,7 @@ def test_default_physics_step_is_10_ms():
         env.close()
 
 
-@pytest.mark.parametrize("hz", [100, 200])
+@pytest.mark.parametrize("hz", [100, 200, 400])
 @pytest.mark.parametrize("axis", [0, 1], ids=["lift", "swing"])
 def test_servo_step_response(axis, hz):
     """A full-range step on one hip axis of a robot fixed in the air.
@@ -349,7 +349,7 @@ def test_servo_step_response(axis, hz):
         env.close()
 
 
-@pytest.mark.parametrize("hz", [100, 200])
+@pytest.mark.parametrize("hz", [100, 200, 400])
 def test_standing_with_zero_commands(hz):
     """Zero commands for 10 s: after 1 s of settling the thorax stays above 0.095 m (rest 0.105)."""
     env = HexapodEnv(physics_hz=hz)

@@ -1,12 +1,12 @@
 """The hexapod's physics step: the knee damper does not chatter at the candidate steps (200 and
 400 Hz, the convergence study of docs/benchmarks_hexapod.md), and does at 10 ms, where the
-explicit damper's per-step velocity factor 1 - c dt / I is negative; standing and the servo hold at
-400 Hz as at the other rates (tests/test_hexapod.py checks 100 and 200 Hz)."""
+explicit damper's per-step velocity factor 1 - c dt / I is negative. (Standing and the servo at
+100, 200 and 400 Hz are checked in test_hexapod.py.)"""
 
 import numpy as np
 import pytest
 
-from hkrl_edu.hexapod import HexapodEnv, p
+from hkrl_edu.hexapod import HexapodEnv
 
 
 class _KneeRecording(HexapodEnv):
@@ -58,39 +58,3 @@ def test_knee_speed_converges_with_the_step(knee):
     rms = {hz: float(np.sqrt((v ** 2).mean())) for hz, v in knee.items()}
     assert abs(rms[200] / rms[400] - 1) < 0.25
     assert rms[100] / rms[400] > 1.5
-
-
-@pytest.mark.parametrize("axis", [0, 1], ids=["lift", "swing"])
-def test_servo_step_response_at_400_hz(axis):
-    """As tests/test_hexapod.py at 100 and 200 Hz: t63 0.14 s, within 5 % after 0.5 s, within
-    0.01 rad after 1 s (the lift sags 0.0025 rad at 400 Hz), no overshoot, the others still."""
-    env = HexapodEnv(physics_hz=400, reset_angle_scale=0.0, reset_velocity=0.0, reset_height=0.5)
-    try:
-        env.reset(seed=0)
-        p.createConstraint(env.robot_id, -1, -1, -1, p.JOINT_FIXED, [0, 0, 0], [0, 0, 0],
-                           [0, 0, 0.5], physicsClientId=env.client_id)
-        a = np.zeros(12)
-        a[axis] = 1.0
-        target = env.axis_limits[axis]
-        q = np.array([env.step(a)[0][axis] for _ in range(50)])
-        t = np.arange(1, 51) * env.control_dt
-        assert 0.12 <= t[np.argmax(q >= 0.632 * target)] <= 0.16
-        assert q[24] >= 0.95 * target
-        assert abs(q[-1] - target) < 0.005
-        assert q.max() <= target + 0.01
-        assert np.all(np.abs(np.delete(env.step(a)[0][:12], axis)) < 0.01)
-    finally:
-        env.close()
-
-
-def test_standing_at_400_hz():
-    """Zero commands for 5 s: thorax above 0.095 m after 1 s, still within 0.5 mm after 2 s."""
-    env = HexapodEnv(physics_hz=400)
-    try:
-        env.reset(seed=1)
-        z = np.array([env.step(np.zeros(12))[4]["base_pos"][2] for _ in range(250)])
-        assert z[50:].min() > 0.095 and np.ptp(z[100:]) < 5e-4
-        up = np.array(p.getMatrixFromQuaternion(env.base_orientation)).reshape(3, 3)[2, 2]
-        assert up > 0.99
-    finally:
-        env.close()
