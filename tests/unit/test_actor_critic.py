@@ -2,6 +2,8 @@
 
 import numpy as np
 import pytest
+from _ac_steps import act as _act
+from _ac_steps import observe as _observe
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -19,22 +21,6 @@ from hkrl_edu.actor_critic import (
 )
 from hkrl_edu.ngnet import Grid, features, features_dx, ngnet, ngnet_dx, wrap_angle
 from hkrl_edu.noise import ColouredNoise, coloured_noise_step
-
-
-def _observe(ac, x, r, learn=True):
-    """The actor-critic's half of :meth:`Learner.step`: observe x_t, then learn (Eq. 11, 12, 3)."""
-    b = ac.features(x)
-    V = ac.value(b)
-    return b, V, ac.learn(V, r, learn)
-
-
-def _act(ac, b, V, n, sigma=None):
-    """The command's half: Eq. (1) with the probe ``n``, remembered for the next step."""
-    sigma = ac.sigma(V) if sigma is None else sigma
-    u = command(ac.actor(b), n, ac.per_output(sigma), ac.params.u_max)
-    ac.remember(b, V, n)
-    return u
-
 
 
 # --- s(x) -------------------------------------------------------------------------------------

@@ -16,8 +16,10 @@ import warnings
 
 import numpy as np
 import pytest
+from _ac_steps import act as _act
+from _ac_steps import observe as _observe
 
-from hkrl_edu.actor_critic import ActorCritic, ActorCriticParams, command
+from hkrl_edu.actor_critic import ActorCritic, ActorCriticParams
 from hkrl_edu.hk_controller import HomeokineticController
 from hkrl_edu.hk_params import (
     DivergenceError,
@@ -27,22 +29,6 @@ from hkrl_edu.hk_params import (
 )
 from hkrl_edu.homeokinesis import _sech2, g_prime, motor_command
 from hkrl_edu.ngnet import Grid, features
-
-
-def _observe(ac, x, r, learn=True):
-    """The actor-critic's half of :meth:`Learner.step`: observe x_t, then learn (Eq. 11, 12, 3)."""
-    b = ac.features(x)
-    V = ac.value(b)
-    return b, V, ac.learn(V, r, learn)
-
-
-def _act(ac, b, V, n, sigma=None):
-    """The command's half: Eq. (1) with the probe ``n``, remembered for the next step."""
-    sigma = ac.sigma(V) if sigma is None else sigma
-    u = command(ac.actor(b), n, ac.per_output(sigma), ac.params.u_max)
-    ac.remember(b, V, n)
-    return u
-
 
 #: Tolerance of "the controller equals the hand-computed update", relative to the update's size.
 TOL = 1e-10
