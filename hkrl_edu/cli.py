@@ -481,8 +481,10 @@ def cli_quickstart(args) -> int:
 #: The committed full-scale Fig. 4 figures the quickstart copies beside its own: (source in the
 #: repository, name in the quickstart's folder, what it is).
 FULL_SCALE_FIGURES = (
-    ("results/fig4/hexapod.png", "fig4_decided_10runs_100hz.png",
-     "the decisive run, 10 runs x 4000 trials per controller at 100 Hz physics"),
+    ("results/fig4/hexapod.png", "fig4_whole_claim_10runs.png",
+     "the second decisive run, 10 runs x 4000 trials per controller at the converged physics step"),
+    ("results/variants/hexapod/10runs_100hz/hexapod.png", "fig4_decided_10runs_100hz.png",
+     "the first decisive run, 10 runs x 4000 trials per controller at 100 Hz physics"),
     ("docs/figures/fig4_3runs_200hz.png", "fig4_3runs_200hz.png",
      "the first full-scale set, 3 runs x 4000 trials at 200 Hz physics (a documented variant)"),
 )
@@ -502,7 +504,7 @@ def _decided_agreement_text(root: Path | None = None) -> str:
 
     from hkrl_edu.experiments.reports import decided_agreement
 
-    text = decided_agreement(_repo_root(root) / "results" / "fig4").replace("**", "")
+    text = decided_agreement(_repo_root(root) / "results" / "variants" / "hexapod" / "10runs_100hz").replace("**", "")
     return textwrap.fill(text, 98, initial_indent="  ", subsequent_indent="  ")
 
 

@@ -158,9 +158,7 @@ def test_claim_table_of_the_100_hz_run_is_what_its_csv_gives():
 
     from hkrl_edu.experiments import load_csv
 
-    csv = ROOT / "results" / "fig4" / "hexapod.csv"
-    if not csv.exists():
-        csv = ROOT / "results" / "variants" / "hexapod" / "10runs_100hz" / "hexapod.csv"
+    csv = ROOT / "results" / "variants" / "hexapod" / "10runs_100hz" / "hexapod.csv"
     r = fig4_claim(load_csv(csv))
     A, B, room = (r["windows"][k] for k in ("A", "B", "classroom"))
     doc = (ROOT / "docs" / "results.md").read_text(encoding="utf-8")

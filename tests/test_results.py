@@ -54,7 +54,7 @@ def test_fig4_summary_recomputes_from_csv_and_matches_docs():
             assert runs in doc, (c, w)
 
 
-DECIDED = ROOT / "results" / "fig4"
+DECIDED = ROOT / "results" / "variants" / "hexapod" / "10runs_100hz"  # the first decisive run
 
 
 @pytest.mark.skipif(not (DECIDED / "hexapod.csv").exists(), reason="the decisive run has not finished")

@@ -634,20 +634,24 @@ def test_quickstart_copies_the_committed_full_scale_figures_or_says_why_not(tmp_
 
     root, out = tmp_path / "repo", tmp_path / "quick"
     out.mkdir()
-    (root / "docs" / "figures").mkdir(parents=True)
-    (root / "docs" / "figures" / "fig4_3runs_200hz.png").write_bytes(b"png 3 runs")
-    (root / "results" / "fig4" / "parts").mkdir(parents=True)  # the decisive run still running
+    new, first, three = FULL_SCALE_FIGURES  # the second decisive run, the 100 Hz one, the 3-run set
+    for source, _, _ in (first, three):
+        (root / source).parent.mkdir(parents=True, exist_ok=True)
+        (root / source).write_bytes(source.encode())
+    (root / "results" / "fig4" / "parts").mkdir(parents=True)  # the second decisive run still running
     lines = _full_scale_figures(out, root)
-    assert (out / "fig4_3runs_200hz.png").read_bytes() == b"png 3 runs"
-    assert not (out / FULL_SCALE_FIGURES[0][1]).exists()
-    assert "still running" in lines[1] and str(out / "fig4_3runs_200hz.png") in lines[2]
-    (root / "results" / "fig4" / "hexapod.png").write_bytes(b"png decided")  # finished
+    for source, name, _ in (first, three):
+        assert (out / name).read_bytes() == source.encode()
+        assert any(str(out / name) in line and f"(from {source})" in line for line in lines)
+    assert not (out / new[1]).exists()
+    assert "still running" in lines[1]
+    (root / new[0]).write_bytes(b"png decided")  # finished
     lines = _full_scale_figures(out, root)
-    assert (out / FULL_SCALE_FIGURES[0][1]).read_bytes() == b"png decided"
-    assert "(from results/fig4/hexapod.png)" in lines[1]
+    assert (out / new[1]).read_bytes() == b"png decided"
+    assert f"(from {new[0]})" in lines[1]
     # installed without the repository: says where the figures are
     lines = _full_scale_figures(out, tmp_path / "site-packages")
-    assert all("installed without it" in line for line in lines[1:])
+    assert len(lines) == 4 and all("installed without it" in line for line in lines[1:])
 
 
 def test_quickstart_prints_the_decisive_runs_agreement_wrapped_without_markdown(tmp_path):
@@ -655,7 +659,7 @@ def test_quickstart_prints_the_decisive_runs_agreement_wrapped_without_markdown(
     from hkrl_edu.experiments import summarise_hexapod
 
     assert "not finished" in _decided_agreement_text(tmp_path)
-    run = tmp_path / "results" / "fig4"
+    run = tmp_path / "results" / "variants" / "hexapod" / "10runs_100hz"
     run.mkdir(parents=True)
     data = {"rl": np.full((2, 400), 0.03), "hk": np.full((2, 400), 0.05)}
     data["hk"][:, :200] = 0.01
