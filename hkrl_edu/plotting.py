@@ -124,6 +124,57 @@ def plot_pendulum(data: dict, path=None, cfg=None, every: int | None = None):
     return _finish(fig, a2, f"fraction of trials with t_up > {success:g} s", path, caption)
 
 
+def _runs_and_quartiles(ax, data: dict, every: int) -> None:
+    """Each run's mean speed per block of ``every`` trials (dots), and the median over runs with
+    the interquartile range as bars, per controller; y from 0, labelled with units."""
+    for k, (c, arr) in enumerate(data.items()):
+        x, blocks = _blocks(arr, every)
+        shift = (k - 0.5) * 0.12 * every  # the two controllers' points side by side
+        for row in blocks:
+            ax.plot(x + shift, row, ".", color=COLORS.get(c), ms=3, alpha=0.5)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            q1, med, q3 = np.nanpercentile(blocks, [25, 50, 75], axis=0)
+        ax.errorbar(x + shift, med, yerr=[med - q1, q3 - med], color=COLORS.get(c), marker="o",
+                    ms=4, capsize=2, lw=1.2, label=LABELS.get(c, c))
+    ax.plot([], [], " ", label="median, bars: interquartile range; dots: each run")
+    ax.set_xlabel(f"trial (means of {every}-trial blocks, at the block's last trial)")
+    ax.set_ylabel("mean speed per trial (m/s)")
+    ax.set_ylim(bottom=0)
+    _integer_trials(ax)
+    ax.grid(alpha=0.3)
+    ax.legend(loc="best", fontsize=8)
+
+
+def plot_hexapod_side_by_side(panels, path=None, every: int = 200):
+    """Full-scale Fig. 4 runs side by side, one panel each, on one y scale from 0: each run's mean
+    speed per block of ``every`` trials and the median with the interquartile range over runs.
+    ``panels``: ``(data, physics_hz)`` pairs, ``data`` = {"rl": (runs, trials), "hk": ...} with
+    NaN for trials not reached yet (a run still going is drawn as far as it has got, and its
+    title says how far)."""
+    fig, axes = plt.subplots(1, len(panels), figsize=(5.6 * len(panels), 4.6), sharey=True,
+                             squeeze=False)
+    for ax, (data, hz) in zip(axes[0], panels):
+        runs = max(a.shape[0] for a in data.values())
+        T = max(a.shape[1] for a in data.values())
+        done = min(int(np.sum(~np.isnan(row))) for a in data.values() for row in a)
+        # a run still going: only the blocks every run has completed (a part-block is not a mean
+        # over the same trials as the others)
+        _runs_and_quartiles(ax, {c: a[:, :done] for c, a in data.items()}, every)
+        sofar = "" if done == T else (f"\n(running: trials 1-{done} so far; whole {every}-trial "
+                                      "blocks drawn)")
+        ax.set_title(f"{runs} runs x {T} trials per controller, {hz} Hz physics{sofar}",
+                     fontsize=10)
+        ax.set_xlim(0, T * 1.03)
+    axes[0][0].set_ylim(bottom=0)
+    fig.suptitle("Fig. 4 at full scale: the hexapod's mean speed per trial, run by run", fontsize=11)
+    fig.tight_layout()
+    if path is not None:
+        fig.savefig(path, dpi=120)
+        plt.close(fig)
+    return fig
+
+
 def plot_hexapod(data: dict, path=None, every: int | None = None, window: int = 50, cfg=None):
     """Fig. 4: each run's mean speed per block of trials (every 200 trials) with the median and
     interquartile range over runs (the spread as it is, skew included), and a moving average of
@@ -137,23 +188,7 @@ def plot_hexapod(data: dict, path=None, every: int | None = None, window: int = 
     hz = getattr(cfg, "physics_hz", None)
     physics = f", {hz} Hz physics" if hz else ""
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.6))
-    for k, (c, arr) in enumerate(data.items()):
-        x, blocks = _blocks(arr, every)
-        shift = (k - 0.5) * 0.12 * every  # the two controllers' points side by side
-        for row in blocks:
-            a1.plot(x + shift, row, ".", color=COLORS.get(c), ms=3, alpha=0.5)
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", RuntimeWarning)
-            q1, med, q3 = np.nanpercentile(blocks, [25, 50, 75], axis=0)
-        a1.errorbar(x + shift, med, yerr=[med - q1, q3 - med], color=COLORS.get(c), marker="o",
-                    ms=4, capsize=2, lw=1.2, label=LABELS.get(c, c))
-    a1.plot([], [], " ", label="median, bars: interquartile range; dots: each run")
-    a1.set_xlabel(f"trial (means of {every}-trial blocks, at the block's last trial)")
-    a1.set_ylabel("mean speed per trial (m/s)")
-    a1.set_ylim(bottom=0)
-    _integer_trials(a1)
-    a1.grid(alpha=0.3)
-    a1.legend(loc="best", fontsize=8)
+    _runs_and_quartiles(a1, data, every)
     a1.set_title(f"Fig. 4: hexapod, {runs} runs x {T} trials per controller{physics}",
                  fontsize=10)
     for c, arr in data.items():

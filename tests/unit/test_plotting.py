@@ -53,3 +53,23 @@ def test_fig4_spread_is_median_and_iqr_axes_from_zero_title_names_the_protocol()
     assert "5 runs" in title and "400 trials" in title and "200 Hz" in title
     for ax in (a1, a2):
         assert ax.get_xlabel() and "(m/s)" in ax.get_ylabel()
+
+
+def test_fig4_side_by_side_shares_a_y_axis_from_zero_and_draws_only_whole_blocks_of_a_running_run():
+    rng = np.random.default_rng(2)
+    done = {c: 0.02 + 0.04 * rng.random((4, 400)) for c in ("rl", "hk")}
+    running = {c: 0.02 + 0.08 * rng.random((3, 400)) for c in ("rl", "hk")}
+    for a in running.values():
+        a[:, 130:] = np.nan  # every run has trials 1-130
+    fig = plotting.plot_hexapod_side_by_side([(done, 100), (running, 400)], every=40)
+    a1, a2 = fig.axes[:2]
+    assert a1.get_ylim() == a2.get_ylim() and a1.get_ylim()[0] == 0
+    x, y, lo, hi = _bars(a2, plotting.LABELS["rl"])
+    blocks = running["rl"][:, :120].reshape(3, 3, 40).mean(-1)  # blocks 1-3 whole, the 4th not
+    assert len(y) == 3 and np.allclose(y, np.median(blocks, axis=0))
+    assert "4 runs x 400 trials" in a1.get_title() and "100 Hz" in a1.get_title()
+    assert "running" not in a1.get_title()
+    assert "3 runs x 400 trials" in a2.get_title() and "400 Hz" in a2.get_title()
+    assert "trials 1-130 so far" in a2.get_title()
+    for ax in (a1, a2):
+        assert ax.get_xlabel() and "(m/s)" in ax.get_ylabel()
