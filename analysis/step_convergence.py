@@ -19,6 +19,7 @@ import csv
 from pathlib import Path
 
 import numpy as np
+from _docblock import replace_block
 
 from hkrl_edu.experiments.stats import step_converged
 
@@ -91,10 +92,7 @@ def main(argv=None) -> int:
     text = "\n".join(lines)
     print(text)
     if args.update_doc is not None:
-        doc = args.update_doc.read_text()
-        begin = doc.index("\n", doc.index("<!-- step-convergence: begin")) + 1
-        end = doc.index("<!-- step-convergence: end -->")
-        args.update_doc.write_text(doc[:begin] + text + "\n" + doc[end:])
+        replace_block(args.update_doc, "step-convergence", text)
     return 0
 
 

@@ -184,10 +184,15 @@ def test_claim_table_of_the_100_hz_run_is_what_its_csv_gives():
 
 
 def _analysis(name: str):
+    """The script ``analysis/<name>.py`` as a module (run as a script, its folder is on sys.path
+    for its own helpers; so it is here)."""
     import importlib.util
+    import sys
 
     from conftest import ROOT
 
+    if str(ROOT / "analysis") not in sys.path:
+        sys.path.insert(0, str(ROOT / "analysis"))
     spec = importlib.util.spec_from_file_location(name, ROOT / "analysis" / f"{name}.py")
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
@@ -217,3 +222,30 @@ def test_step_convergence_block_in_results_md_is_what_the_runs_give():
     block = doc[begin:doc.index("<!-- step-convergence: end -->")]
     lines, _ = sc.report()
     assert block.strip() == "\n".join(lines).strip()
+
+
+def test_claim_table_in_results_md_is_what_the_runs_give_and_reads_each_claim():
+    """The block is analysis/fig4_claims.py's table of the committed runs (a running run shown
+    with how far it has got), and its reading rules hold on hand-made results."""
+    from conftest import ROOT
+
+    fc = _analysis("fig4_claims")
+    doc = (ROOT / "docs" / "results.md").read_text(encoding="utf-8")
+    block = doc[doc.index("\n", doc.index("<!-- fig4-claims: begin")) + 1:
+                doc.index("<!-- fig4-claims: end -->")]
+    assert block.rstrip("\n").split("\n") == fc.table()
+    rng = np.random.default_rng(3)
+    rl = 0.03 + 0.002 * rng.standard_normal((10, 400))
+    hk = 2.2 * rl[::-1] + 0.001  # every hk run above every rl run, ratio about 2.2
+    cells = fc.cells(fig4_claim({"rl": rl, "hk": hk}))
+    assert "**holds**" in cells["ordering at the end"] and "means" in cells["ordering at the end"]
+    assert "differ (Welch" in cells["ordering at the end"]
+    assert "hk ahead in every 200-trial block" in cells["ahead throughout"]
+    assert "**consistent**" in cells["about 2-2.5 times as fast"]
+    assert cells["above RL's best run"].startswith("10 of 10: **holds**")
+    assert cells["the classroom window"].startswith("hk ahead")
+    cells = fc.cells(fig4_claim({"rl": hk, "hk": rl}))  # the other way round
+    assert "**fails**" in cells["ordering at the end"] and "**fails**" in cells["ahead throughout"]
+    assert "below 2" in cells["about 2-2.5 times as fast"]
+    assert cells["above RL's best run"].startswith("0 of 10: **fails**")
+    assert "not ahead in the last" in cells["ahead throughout"]
