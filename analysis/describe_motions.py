@@ -21,9 +21,10 @@ import json
 from pathlib import Path
 
 import numpy as np
+from fig4_reports import showcase_runs
 
 from hkrl_edu.experiments.fig4 import trial_seed
-from hkrl_edu.experiments.reports import run_checkpoint, showcase_runs
+from hkrl_edu.experiments.reports import run_checkpoint
 from hkrl_edu.experiments.video import _learner, _row, checkpoint_policy, load_checkpoint
 from hkrl_edu.hexapod import p
 

@@ -29,7 +29,7 @@ over the trials:
 * for hk also the controller: mean diagonal of C, mean |off-diagonal|, spectral radius of R = C D.
 
 The trials run through :func:`hkrl_edu.experiments.trial.run_trial` and the metrics are
-:mod:`hkrl_edu.experiments.reports` (``anatomy``, ``gait_metrics``, ``controller_stats``); this
+``gait_anatomy.py`` beside it (``anatomy``, ``gait_metrics``, ``controller_stats``); this
 script parses its arguments and writes the table.
 """
 
@@ -38,14 +38,15 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from hkrl_edu.experiments import HexapodConfig
-from hkrl_edu.experiments.reports import (
+from gait_anatomy import (
     ANATOMY_COLUMNS,
     anatomy,
     controller_stats,
     load_learner,
     tripod_anatomy,
 )
+
+from hkrl_edu.experiments import HexapodConfig
 
 
 def main(argv=None):

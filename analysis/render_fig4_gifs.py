@@ -15,7 +15,9 @@ import argparse
 import json
 from pathlib import Path
 
-from hkrl_edu.experiments.reports import run_checkpoint, showcase_runs
+from fig4_reports import showcase_runs
+
+from hkrl_edu.experiments.reports import run_checkpoint
 from hkrl_edu.experiments.video import hexapod_video
 
 SHOWN = {"hk": ("best", "median", "worst"), "rl": ("median",)}

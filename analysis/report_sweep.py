@@ -10,7 +10,7 @@ the configuration fields in which the folder differs from the first one; only th
 trials. The last column is the occupancy entropy of the visited (theta, omega) cells (bits, mean
 over axes and runs; from the checkpoints, so it covers each run's whole length, which need not be
 ``--trials``). Intervals are Student-t 95 % intervals over the runs, followed by each run's mean
-(:func:`hkrl_edu.experiments.reports.sweep_table`; this script parses its arguments and prints).
+(:func:`fig4_reports.sweep_table`; this script parses its arguments and prints).
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from hkrl_edu.experiments.reports import sweep_table
+from fig4_reports import sweep_table
 
 
 def main(argv=None):

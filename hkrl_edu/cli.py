@@ -470,71 +470,32 @@ def cli_quickstart(args) -> int:
     hsummary = run_hexapod(hcfg, out / "hexapod", workers=args.workers, resume=resume,
                            force=force, progress=not args.no_progress)
     _print_summary("hexapod", hsummary, "speed (m/s)")
-    print(QUICKSTART_HEXAPOD_NOTE)
-    print(_decided_agreement_text())
-    for line in _full_scale_figures(out):
+    for line in _full_scale_lines(out, hsummary, hcfg.trials):
         print(line)
     print(f"quickstart done in {time.time() - t0:.0f} s; figures in {out}")
     return 0
 
 
-#: The committed full-scale Fig. 4 figures the quickstart copies beside its own: (source in the
-#: repository, name in the quickstart's folder, what it is).
-FULL_SCALE_FIGURES = (
-    ("results/fig4/hexapod.png", "fig4_whole_claim_10runs.png",
-     "the second decisive run, 10 runs x 4000 trials per controller at the converged physics step"),
-    ("results/variants/hexapod/10runs_100hz/hexapod.png", "fig4_decided_10runs_100hz.png",
-     "the first decisive run, 10 runs x 4000 trials per controller at 100 Hz physics"),
-    ("docs/figures/fig4_3runs_200hz.png", "fig4_3runs_200hz.png",
-     "the first full-scale set, 3 runs x 4000 trials at 200 Hz physics (a documented variant)"),
-)
-
-
-def _repo_root(root: Path | None = None) -> Path:
-    """``root``, or by default the repository hkrl_edu runs from (its committed results)."""
-    import hkrl_edu
-
-    return Path(hkrl_edu.__file__).resolve().parents[1] if root is None else Path(root)
-
-
-def _decided_agreement_text(root: Path | None = None) -> str:
-    """:func:`~hkrl_edu.experiments.reports.decided_agreement` of the repository's decisive run,
-    wrapped for the terminal."""
+def _full_scale_lines(out: Path, summary: dict, trials: int) -> list[str]:
+    """What the quickstart says of the committed full-scale Fig. 4 runs, from the data shipped
+    with the package (:mod:`hkrl_edu.experiments.full_scale`), wrapped for the terminal."""
     import textwrap
 
-    from hkrl_edu.experiments.reports import decided_agreement
+    from hkrl_edu.experiments import full_scale
 
-    text = decided_agreement(_repo_root(root) / "results" / "variants" / "hexapod" / "10runs_100hz").replace("**", "")
-    return textwrap.fill(text, 98, initial_indent="  ", subsequent_indent="  ")
+    data = full_scale.load()
 
+    def wrap(text: str, indent: str = "  ") -> list[str]:
+        return textwrap.wrap(text, 98, initial_indent=indent, subsequent_indent=indent)
 
-def _full_scale_figures(out: Path, root: Path | None = None) -> list[str]:
-    """Copy the committed full-scale Fig. 4 figures of the repository at ``root`` (by default the
-    one hkrl_edu runs from) into ``out``; return what was copied, and what is missing and why."""
-    import shutil
-
-    root = _repo_root(root)
-    lines = ["  The committed full-scale Fig. 4 (read, not recomputed):"]
-    for source, name, what in FULL_SCALE_FIGURES:
-        if (root / source).exists():
-            shutil.copyfile(root / source, out / name)
-            lines.append(f"    {out / name}: {what} (from {source})")
-        elif source.startswith("results/fig4/") and (root / "results" / "fig4").is_dir():
-            lines.append(f"    {what}: still running; its state so far is in notebook 04 and "
-                         "python benchmarks/report_partial.py results/fig4")
-        else:
-            lines.append(f"    {what}: {source} of the repository (not here: hkrl_edu was "
-                         "installed without it)")
+    lines = wrap(full_scale.first_trials_note(summary, trials, data))
+    lines += ["  The committed full-scale Fig. 4 runs (shipped with hkrl_edu, not recomputed):"]
+    for paragraph in full_scale.report(data):
+        lines += wrap(paragraph, "    ")
+    lines += ["  Their figures:"]
+    for line in full_scale.copy_figures(out, data):
+        lines += textwrap.wrap(line, 98, initial_indent="    ", subsequent_indent="      ")
     return lines
-
-
-#: What the quickstart's hexapod part can and cannot show (docs/results.md, Fig. 4).
-QUICKSTART_HEXAPOD_NOTE = """\
-  Note: these are a hexapod's first trials only. In them the noise-probed learner (rl) is ahead:
-  so it was in each of the 20 independent classroom runs of docs/results.md ("A classroom run"),
-  and in the first 200 trials of every run at full scale. Whether the homeokinetic probe (hk)
-  overtakes it takes thousands of trials; that is what the decisive full-scale run (10 runs x 4000
-  trials per controller, judged by the test fixed in docs/results.md before its data) tests."""
 
 
 _EXPERIMENTS = {"pendulum": cli_pendulum, "hexapod": cli_hexapod, "quickstart": cli_quickstart}

@@ -141,7 +141,7 @@ class HexapodEnv(gym.Env):
         ``ER_TINY_RENDERER``, a camera following the thorax, over a checkered floor (visual only).
     physics_hz : int
         Physics rate, a multiple of ``control_hz`` (default 100, LpzRobots' 10 ms step: 2 substeps
-        per control step; 200 gives 4, as in the committed 3 x 4000-trial Fig. 4 run).  What
+        per control step; 200 gives 4).  What
         the rate changes: :mod:`hkrl_edu.hexapod_world`, "Physics rate".
     control_hz : int
         Control rate (default 50 Hz, dt = 0.02 s as in the paper).

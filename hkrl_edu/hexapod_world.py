@@ -30,7 +30,7 @@ trial.  What the coarser step costs: the lift servo holds a load 0.009 rad short
 (the solver converges less per step; 60 iterations would restore 200 Hz's figure), and the
 explicit knee spring-damper sits much nearer its stability limit (it explodes from c = 0.023 or
 k = 1.5 at 100 Hz, from c = 0.05 or k = 14 at 200 Hz; defaults c = 0.02, k = 1; no explosion at
-the defaults in 180 stress trials).  The committed 3 x 4000-trial Fig. 4 run used 200 Hz.
+the defaults in 180 stress trials).
 
 Determinism
 -----------

@@ -59,8 +59,13 @@ DECIDED = ROOT / "results" / "variants" / "hexapod" / "10runs_100hz"  # the firs
 
 @pytest.mark.skipif(not (DECIDED / "hexapod.csv").exists(), reason="the decisive run has not finished")
 def test_fig4_decided_recomputes_from_csv_and_results_md_reports_the_plan():
+    import importlib
+    import sys
+
     from hkrl_edu.experiments import summarise_hexapod
-    from hkrl_edu.experiments.reports import fig4_result_lines
+
+    sys.path.insert(0, str(ROOT / "analysis"))  # the analysis scripts' library, as they import it
+    fig4_result_lines = importlib.import_module("fig4_reports").fig4_result_lines
 
     data, meta, doc = _committed(DECIDED, "hexapod", (10, 4000))
     summary = json.loads(json.dumps(summarise_hexapod(data)))

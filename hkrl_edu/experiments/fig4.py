@@ -74,8 +74,7 @@ class HexapodConfig(RunConfig):
         model_input="y", sensor_noise=0.05))  #: the probe's, n = m = 12
 
     #: the presets: the paper's protocol (the defaults) and the classroom's 2 runs x 50 trials of
-    #: 10 s, the first trials only: rl ahead in every seed of the classroom study, as in every
-    #: full-scale run's first trials (docs/results.md, "A classroom run")
+    #: 10 s, a hexapod's first trials only (the quickstart sets them against the full-scale runs)
     SCALES: ClassVar[dict] = {"paper": {},
                               "classroom": dict(runs=2, trials=50, trial_duration=10.0)}
 

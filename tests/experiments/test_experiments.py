@@ -629,55 +629,6 @@ def test_kill_with_worker_processes_starts_no_queued_job(tmp_path):
     assert sorted(p.name for p in (out / "parts").glob("*.csv")) == ["rl_0-0.csv", "rl_1-1.csv"]
 
 
-def test_quickstart_copies_the_committed_full_scale_figures_or_says_why_not(tmp_path):
-    from hkrl_edu.cli import FULL_SCALE_FIGURES, _full_scale_figures
-
-    root, out = tmp_path / "repo", tmp_path / "quick"
-    out.mkdir()
-    new, first, three = FULL_SCALE_FIGURES  # the second decisive run, the 100 Hz one, the 3-run set
-    for source, _, _ in (first, three):
-        (root / source).parent.mkdir(parents=True, exist_ok=True)
-        (root / source).write_bytes(source.encode())
-    (root / "results" / "fig4" / "parts").mkdir(parents=True)  # the second decisive run still running
-    lines = _full_scale_figures(out, root)
-    for source, name, _ in (first, three):
-        assert (out / name).read_bytes() == source.encode()
-        assert any(str(out / name) in line and f"(from {source})" in line for line in lines)
-    assert not (out / new[1]).exists()
-    assert "still running" in lines[1]
-    (root / new[0]).write_bytes(b"png decided")  # finished
-    lines = _full_scale_figures(out, root)
-    assert (out / new[1]).read_bytes() == b"png decided"
-    assert f"(from {new[0]})" in lines[1]
-    # installed without the repository: says where the figures are
-    lines = _full_scale_figures(out, tmp_path / "site-packages")
-    assert len(lines) == 4 and all("installed without it" in line for line in lines[1:])
-
-
-def test_quickstart_prints_the_decisive_runs_agreement_wrapped_without_markdown(tmp_path):
-    from hkrl_edu.cli import _decided_agreement_text
-    from hkrl_edu.experiments import summarise_hexapod
-
-    assert "not finished" in _decided_agreement_text(tmp_path)
-    run = tmp_path / "results" / "variants" / "hexapod" / "10runs_100hz"
-    run.mkdir(parents=True)
-    data = {"rl": np.full((2, 400), 0.03), "hk": np.full((2, 400), 0.05)}
-    data["hk"][:, :200] = 0.01
-    rows = "".join(f"{c},{r},{t + 1},{a[r, t]}\n" for c, a in data.items()
-                   for r in range(2) for t in range(400))
-    (run / "hexapod.csv").write_text("controller,run,trial,mean_speed\n" + rows)
-    summary = summarise_hexapod(data)
-    summary["hk"]["test"]["3801-4000"] = summary["hk"]["test"]["201-400"]  # as if 4000 trials
-    summary["rl"]["windows"]["3801-4000"] = summary["rl"]["windows"]["201-400"]
-    summary["hk"]["windows"]["3801-4000"] = summary["hk"]["windows"]["201-400"]
-    (run / "hexapod.json").write_text(json.dumps({"summary": summary,
-                                                  "config": {"trial_duration": 20.0}}))
-    text = _decided_agreement_text(tmp_path)
-    assert "ends with hk ahead" in text and "from trial 201 on" in text
-    assert "does not show this" in text and "**" not in text
-    assert all(line.startswith("  ") and len(line) <= 98 for line in text.splitlines())
-
-
 def test_hexapod_config_knee_c_is_the_envs_default_and_reaches_the_env():
     import inspect
 

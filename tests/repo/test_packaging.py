@@ -45,6 +45,8 @@ def test_wheel_holds_every_subpackage_its_data_and_the_urdf(wheel):
     assert "hkrl_edu/urdf/hexapod.urdf" in names
     assert not any(n.startswith("urdf/") for n in names), "no top-level urdf package"
     assert "hkrl_edu/equation_map.json" in names
+    shipped_data = {p.relative_to(ROOT).as_posix() for p in (ROOT / "hkrl_edu" / "data").iterdir()}
+    assert "hkrl_edu/data/fig4_full_scale.json" in shipped_data and shipped_data <= names
     modules = {p.relative_to(ROOT).as_posix() for p in (ROOT / "hkrl_edu").rglob("*.py")
                if "__pycache__" not in p.parts}
     assert modules <= names, f"missing from the wheel: {sorted(modules - names)}"
@@ -78,23 +80,31 @@ def _venv_seeing_this_environment(venv: Path) -> Path:
     return bindir
 
 
-def test_installed_wheel_runs_equations_and_a_hexapod_step(wheel, tmp_path):
-    """In a fresh venv that sees the test environment's dependencies (numpy, pybullet, ...) but
-    not the base interpreter's, with the wheel installed without dependencies, run from outside
-    the checkout: the table has its test and notebook columns, and the hexapod loads the URDF
-    shipped in the wheel."""
-    venv = tmp_path / "venv"
+@pytest.fixture(scope="module")
+def installed(wheel, tmp_path_factory):
+    """The wheel installed without dependencies in a fresh venv that sees the test environment's
+    dependencies (numpy, pybullet, ...) but not the base interpreter's; returns ``(venv, bindir,
+    env, work)``: ``work`` is a folder outside the checkout, ``env`` the environment without
+    PYTHONPATH."""
+    venv = tmp_path_factory.mktemp("installed") / "venv"
     bindir = _venv_seeing_this_environment(venv)
-    python = bindir / "python"
     # the test environment's pip installs into the new venv (it has none of its own)
     # --ignore-installed: the test environment's own hkrl-edu (visible through the .pth file)
     # must not satisfy the requirement, or pip installs nothing and no hkrl-edu script appears
-    subprocess.run([sys.executable, "-m", "pip", "--python", str(python), "install", "-q",
-                    "--no-deps", "--ignore-installed", str(wheel)],
+    subprocess.run([sys.executable, "-m", "pip", "--python", str(bindir / "python"), "install",
+                    "-q", "--no-deps", "--ignore-installed", str(wheel)],
                    check=True, capture_output=True, timeout=300)
-    work = tmp_path / "elsewhere"
+    work = venv.parent / "elsewhere"
     work.mkdir()
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    return venv, bindir, env, work
+
+
+def test_installed_wheel_runs_equations_and_a_hexapod_step(installed):
+    """Run from outside the checkout: the table has its test and notebook columns, and the
+    hexapod loads the URDF shipped in the wheel."""
+    venv, bindir, env, work = installed
+    python = bindir / "python"
     table = subprocess.run([str(bindir / "hkrl-edu"), "equations"], cwd=work, env=env,
                            capture_output=True, text=True, timeout=120, check=True).stdout
     assert re.search(r"^dC\s+hkrl_edu\.homeokinesis\.controller_update\n\s+test:\s+"
@@ -115,6 +125,56 @@ def test_installed_wheel_runs_equations_and_a_hexapod_step(wheel, tmp_path):
     package, urdf, ok = out.stdout.split()[-3:]
     assert Path(package).is_relative_to(venv) and Path(urdf).is_relative_to(venv), out.stdout
     assert Path(urdf).parts[-3:] == ("hkrl_edu", "urdf", "hexapod.urdf") and ok == "ok"
+
+
+QUICKSTART_PART = """\
+import json, sys
+from pathlib import Path
+import hkrl_edu
+from hkrl_edu.cli import _full_scale_lines
+from hkrl_edu.experiments import full_scale
+summary = {c: {"windows": {"1-50": {"mean": m}}} for c, m in (("rl", 0.04), ("hk", 0.03))}
+out = Path.cwd() / "q"
+out.mkdir()
+lines = _full_scale_lines(out, summary, 50)
+print(json.dumps({"package": hkrl_edu.__file__, "lines": lines, "report": full_scale.report(),
+                  "copied": sorted(p.name for p in out.iterdir())}))
+"""
+
+
+def test_installed_wheel_tells_the_committed_full_scale_runs_as_the_checkout_does(installed):
+    """The quickstart's committed-results part, run from the installed wheel outside the
+    checkout, reads the package data: the same sentences as the checkout's, a finished run said
+    finished, and its figure copied byte for byte from the one results/ holds."""
+    import json
+
+    from hkrl_edu.cli import _full_scale_lines
+    from hkrl_edu.experiments import full_scale
+
+    venv, bindir, env, work = installed
+    res = subprocess.run([str(bindir / "python"), "-c", QUICKSTART_PART], cwd=work, env=env,
+                         capture_output=True, text=True, timeout=120)
+    assert res.returncode == 0, res.stdout + res.stderr
+    got = json.loads(res.stdout)
+    assert Path(got["package"]).is_relative_to(venv)
+    assert got["report"] == full_scale.report()  # the checkout's data: test_full_scale_summary
+    data = full_scale.load()
+    for run, paragraph in zip(data["runs"], got["report"]):
+        folder = ROOT / run["folder"]
+        if (folder / "hexapod.csv").exists():
+            assert "; finished." in paragraph and run["result"]["reading"] in paragraph
+            copied = work / "q" / f"full_scale_{run['figure']}"
+            assert copied.read_bytes() == full_scale.figure_bytes(run["figure"])
+        elif (folder / "parts").is_dir():
+            assert f"every run has {run['trials_done']} of its" in paragraph
+        else:
+            assert "not started yet" in paragraph
+    summary = {c: {"windows": {"1-50": {"mean": m}}} for c, m in (("rl", 0.04), ("hk", 0.03))}
+    (work / "m").mkdir()  # a name as long as "q": the lines wrap alike
+    mine = _full_scale_lines(work / "m", summary, 50)
+    assert [line.replace(str(work / "q"), "OUT") for line in got["lines"]] == \
+        [line.replace(str(work / "m"), "OUT") for line in mine]
+    assert not any("not here" in line or "installed without" in line for line in got["lines"])
 
 
 # ------------------------------------------------------------------------------------------------

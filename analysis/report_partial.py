@@ -1,6 +1,6 @@
 """Figure and table of a reproduction that is still running (or was interrupted).
 
-    python benchmarks/report_partial.py results/variants/hexapod/3runs_200hz --fig docs/figures/fig4_partial.png
+    python analysis/report_partial.py results/variants/hexapod/3runs_200hz --fig docs/figures/fig4_partial.png
 
 Reads the CSV parts (rows up to each job's last checkpoint only, so the numbers are the ones a
 ``--resume`` keeps), the occupancy counts in the checkpoints, and prints a markdown summary: trials

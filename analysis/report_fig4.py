@@ -1,6 +1,6 @@
 """The pre-registered result of a finished Fig. 4 run, in the order of its analysis plan.
 
-    python benchmarks/report_fig4.py results/fig4 [--update-doc docs/results.md]
+    python analysis/report_fig4.py results/fig4 [--update-doc docs/results.md]
 
 Prints what docs/results.md ("Fig. 4 decided: analysis plan") fixed before the data: the primary
 and secondary one-sided Mann-Whitney tests with U, p and n, the ratio of means with its bootstrap
@@ -16,7 +16,9 @@ import argparse
 import json
 from pathlib import Path
 
-from hkrl_edu.experiments.reports import fig4_result_lines, read_parts, run_arrays, window_table
+from fig4_reports import fig4_result_lines
+
+from hkrl_edu.experiments.reports import read_parts, run_arrays, window_table
 
 
 def main(argv=None):
