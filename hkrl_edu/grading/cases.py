@@ -16,22 +16,21 @@ has the wrong shape, as well as n = m, where the values reveal a transpose.
 
 :data:`TOLERANCES` is the documented agreement each equation needs.  The templates themselves are in
 :mod:`hkrl_edu.grading.cases_rl` (Section 2 and 4 of the paper) and
-:mod:`hkrl_edu.grading.cases_hk` (Section 3).
+:mod:`hkrl_edu.grading.cases_hk` (Section 3), each in a registry of its own
+(:class:`~hkrl_edu.grading.case_kit.Registry`); this module puts the two together.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
 
 import numpy as np
 
-ONE = "one sample"
-BATCH = "batch"
-EDGE = "edge cases"
-HIDDEN = "hidden tests"
-#: The families of a check, in the order they run and are reported.
-FAMILIES = (ONE, BATCH, EDGE)
+from hkrl_edu.grading import cases_hk, cases_rl
+from hkrl_edu.grading.case_kit import BATCH, EDGE, FAMILIES, HIDDEN, ONE, Case
+
+__all__ = ["BATCH", "EDGE", "FAMILIES", "HIDDEN", "N_CASES", "N_CASES_GRADE", "ONE", "TOLERANCES",
+           "Case", "cases", "extra_functions", "families", "hidden_rng", "tolerance"]
 
 #: Random draws per template in a student's :func:`~hkrl_edu.grading.check`, and when grading.
 N_CASES = 3
@@ -52,62 +51,12 @@ def tolerance(label: str) -> tuple[float, float]:
     return TOLERANCES.get(label, (RTOL, ATOL))
 
 
-@dataclass
-class Case:
-    """One set of inputs: a short description, positional and keyword arguments, its family, and
-    the function it calls (``fn``; ``None`` is the equation's registered function)."""
-
-    desc: str
-    args: tuple
-    kwargs: dict = field(default_factory=dict)
-    family: str = ONE
-    fn: str | None = None
-
-
-_TEMPLATES: dict[str, list[tuple[str, Callable[[np.random.Generator], Case]]]] = {}
-_EDGES: dict[str, list[Callable[[], list[Case]]]] = {}
-
-
-def _template(*labels, family: str):
-    def reg(fn):
-        for lab in labels:
-            _TEMPLATES.setdefault(lab, []).append((family, fn))
-        return fn
-
-    return reg
-
-
-def _edges(label):
-    def reg(fn):
-        _EDGES.setdefault(label, []).append(fn)
-        return fn
-
-    return reg
-
-
-def _randn(rng, *shape, scale=1.0):
-    return scale * rng.standard_normal(shape)
-
-
-def _orth(rng, batch, k):
-    """Random orthogonal matrices of shape batch + (k, k)."""
-    q, r = np.linalg.qr(rng.standard_normal(tuple(batch) + (k, k)))
-    return q * np.sign(np.diagonal(r, axis1=-2, axis2=-1))[..., None, :]
-
-
-def _wellcond(rng, batch, rows, cols):
-    """Matrices batch + (rows, cols) with singular values in [0.6, 1.8] (condition number <= 3)."""
-    k = min(rows, cols)
-    sv = rng.uniform(0.6, 1.8, tuple(batch) + (k,))
-    U = _orth(rng, batch, rows)[..., :, :k]
-    V = _orth(rng, batch, cols)[..., :k, :]
-    return U @ (sv[..., :, None] * V)
-
-
-def _basis(rng, *shape):
-    """Normalised NGnet-like basis: positive, summing to 1 over the last axis."""
-    a = np.exp(rng.standard_normal(shape))
-    return a / a.sum(axis=-1, keepdims=True)
+#: ``label -> [(family, template)]`` and ``label -> [edge-case function]`` of every equation: the
+#: registries of :mod:`~hkrl_edu.grading.cases_rl` and :mod:`~hkrl_edu.grading.cases_hk`.
+TEMPLATES: dict[str, list[tuple[str, Callable]]] = {
+    **cases_rl.REGISTRY.templates, **cases_hk.REGISTRY.templates}
+EDGES: dict[str, list[Callable]] = {**cases_rl.REGISTRY.edges, **cases_hk.REGISTRY.edges}
+assert not set(cases_rl.REGISTRY.templates) & set(cases_hk.REGISTRY.templates)
 
 
 def _label_seed(label: str) -> int:
@@ -127,13 +76,13 @@ def cases(label: str, seed: int = 0, n_cases: int = N_CASES) -> list[Case]:
         raise ValueError(f"seed must be an integer >= 0, got {seed!r}")
     rng = np.random.default_rng([int(seed), _label_seed(label)])
     drawn: list[Case] = []
-    for family, tpl in _TEMPLATES.get(label, []):
+    for family, tpl in TEMPLATES.get(label, []):
         for _ in range(int(n_cases)):
             case = tpl(rng)
             case.family = family
             drawn.append(case)
     edge_rng = np.random.default_rng([int(seed), _label_seed(label), 1])
-    for edges in _EDGES.get(label, []):
+    for edges in EDGES.get(label, []):
         for case in edges(edge_rng):
             case.family = EDGE
             drawn.append(case)
@@ -174,9 +123,4 @@ def extra_functions(label: str) -> dict[str, Callable]:
     Eq. (2)'s exercise has two: the normalised Gaussian basis ``ngnet_basis(x, mu, rho)`` and the
     weighted sum ``ngnet(w, b)`` (the registered function).
     """
-    from hkrl_edu.grading.cases_rl import EXTRA_FUNCTIONS
-
-    return dict(EXTRA_FUNCTIONS.get(label, {}))
-
-
-from hkrl_edu.grading import cases_hk, cases_rl  # noqa: E402,F401 - they register the templates
+    return dict(cases_rl.EXTRA_FUNCTIONS.get(label, {}))

@@ -9,7 +9,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from hkrl_edu.grading.cases import BATCH, ONE, Case, _edges, _randn, _template, _wellcond
+from hkrl_edu.grading.case_kit import BATCH, ONE, Case, Registry, _randn, _wellcond
+
+#: This module's templates and edge cases (:mod:`hkrl_edu.grading.cases` puts the registries together).
+REGISTRY = Registry()
+_template = REGISTRY.template
+_edges = REGISTRY.edge_cases
 
 
 # Eq. (5): motor_command(A, K, sigma)

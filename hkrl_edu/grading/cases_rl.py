@@ -8,15 +8,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from hkrl_edu.grading.cases import (
-    BATCH,
-    ONE,
-    Case,
-    _basis,
-    _edges,
-    _randn,
-    _template,
-)
+from hkrl_edu.grading.case_kit import BATCH, ONE, Case, Registry, _basis, _randn
+
+#: This module's templates and edge cases (:mod:`hkrl_edu.grading.cases` puts the registries together).
+REGISTRY = Registry()
+_template = REGISTRY.template
+_edges = REGISTRY.edge_cases
 
 
 # Eq. (1): command(A, n, sigma, u_max=1.0)
