@@ -2,13 +2,21 @@
 exercise code that reaches for the package.
 
 No grader can stop a student who copies the open-source package into a cell; it can say so.
-:func:`flags` compares each graded function's syntax tree with the package's implementation (and
-with the reference notebook's solution, when given), after removing the docstring, comments,
-annotations, decorators and layout and renaming every local name in order of first appearance
-(the arguments first): a copy with other variable names is flagged, and so is a function whose
-returned expression (of at least :data:`MIN_RETURN_NODES` nodes) is the reference's, statements
-before it left out; an independent solution of the same formula usually is not (other operations
-or order), but a short formula may coincide.  Flags go into the report and the gradebook; they change no points.
+:func:`flags` has two kinds of evidence:
+
+* the syntax tree: each graded function is compared with the package's implementation (and with
+  the reference notebook's solution, when given) after removing the docstring, comments,
+  annotations, decorators and layout and renaming every local name in order of first appearance
+  (the arguments first).  A copy with other variable names is flagged, and so is a function whose
+  returned expression is the reference's, statements before it left out; but only where the
+  compared code has at least :data:`MIN_COPY_NODES` syntax nodes.  A shorter formula (Eq. (J)'s
+  ``gp[..., :, None] * (C @ D)``, 17 nodes) is what the equation and numpy's idiom dictate, and
+  independent students write it the same way: its identity with the reference is no evidence;
+* the docstring: the package's docstring (its words, names replaced or not: a word-sequence
+  similarity of at least :data:`DOC_SIMILARITY`) is what a pasted ``show()`` brings, and an
+  exercise's own docstring is not the package's; this holds at any size.
+
+Flags go into the report and the gradebook; they change no points.
 """
 
 from __future__ import annotations
@@ -16,6 +24,7 @@ from __future__ import annotations
 import ast
 import builtins
 import inspect
+import re
 import textwrap
 
 from hkrl_edu.equations import EQUATIONS
@@ -59,26 +68,49 @@ class _Canon(ast.NodeTransformer):
         return node
 
 
-#: A returned expression of at least this many syntax nodes that equals the reference's is a
-#: copy even when the statements before it differ (an argument check left out).
-MIN_RETURN_NODES = 12
+#: Code compared with the reference (a whole function body, docstring excluded, or a returned
+#: expression) counts as evidence only from this many syntax nodes on: below it, a formula has
+#: about as few ways to be written as the equation itself.
+MIN_COPY_NODES = 25
+
+#: A submitted docstring whose words match the package's docstring this closely (difflib's ratio
+#: over the word sequences) is the package's.
+DOC_SIMILARITY = 0.8
 
 
 def canonical(func_node: ast.FunctionDef) -> str:
-    """The layout- and name-free form of a function definition."""
+    """The layout- and name-free form of a function definition (None below
+    :data:`MIN_COPY_NODES`)."""
     return forms(func_node)[0]
 
 
 def forms(func_node: ast.FunctionDef) -> tuple[str, str | None]:
-    """``(whole function, its last returned expression or None)``, layout- and name-free (the
-    arguments are named first, so a return that uses them reads the same in both)."""
+    """``(whole function, its last returned expression)``, layout- and name-free (the arguments
+    are named first, so a return that uses them reads the same in both); each None when it has
+    fewer than :data:`MIN_COPY_NODES` syntax nodes."""
     tree = _Canon().visit(ast.parse(ast.unparse(func_node)).body[0])
+    size = sum(1 for stmt in tree.body for _ in ast.walk(stmt))
     whole = ast.dump(tree, annotate_fields=False, include_attributes=False)
     rets = [n for n in tree.body if isinstance(n, ast.Return) and n.value is not None]
-    if not rets or sum(1 for _ in ast.walk(rets[-1].value)) < MIN_RETURN_NODES:
-        return whole, None
-    return whole, "return " + ast.dump(rets[-1].value, annotate_fields=False,
-                                       include_attributes=False)
+    ret = None
+    if rets and sum(1 for _ in ast.walk(rets[-1].value)) >= MIN_COPY_NODES:
+        ret = "return " + ast.dump(rets[-1].value, annotate_fields=False, include_attributes=False)
+    return (whole if size >= MIN_COPY_NODES else None), ret
+
+
+def _words(text: str | None) -> list[str]:
+    return re.findall(r"\w+", (text or "").lower())
+
+
+def same_docstring(func_node: ast.FunctionDef, reference_doc: str | None) -> bool:
+    """Whether ``func_node``'s docstring is ``reference_doc`` (:data:`DOC_SIMILARITY`)."""
+    import difflib
+
+    ref = _words(reference_doc)
+    got = _words(ast.get_docstring(func_node))
+    if len(ref) < 8 or not got:
+        return False
+    return difflib.SequenceMatcher(None, ref, got, autojunk=False).ratio() >= DOC_SIMILARITY
 
 
 def _functions(code: str) -> dict[str, ast.FunctionDef]:
@@ -110,6 +142,12 @@ def reference_forms(label: str, reference_code: str = "") -> dict[str, set[str]]
     return out
 
 
+def _reference_function(label: str, name: str):
+    from hkrl_edu.grading.cases import extra_functions
+
+    return {EQUATIONS[label].func.__name__: EQUATIONS[label].func, **extra_functions(label)}[name]
+
+
 def flags(cells, labels, reference_code: dict | None = None) -> list[str]:
     """What to tell the teacher about a submission's ``cells`` (objects with ``code``, ``labels``
     and ``what``): a function of ``labels`` that equals a reference up to names and layout, and
@@ -129,7 +167,10 @@ def flags(cells, labels, reference_code: dict | None = None) -> list[str]:
             if label not in cell.labels and cell.labels != list(EQUATIONS):
                 continue
             for name, node in _functions(cell.code).items():
-                if name in refs and any(f in refs[name] for f in forms(node) if f):
+                if name not in refs:
+                    continue
+                if any(f in refs[name] for f in forms(node) if f) or same_docstring(
+                        node, inspect.getdoc(_reference_function(label, name))):
                     out.append(f"Eq. ({label}): {name} is the reference implementation up to "
                                "names and layout (a copy?)")
     return list(dict.fromkeys(out))
