@@ -129,3 +129,114 @@ def test_student_source_keeps_indentation_and_text_without_markers():
     assert student_source("plain\ntext") == "plain\ntext"
     assert student_source("### BEGIN SOLUTION\nanswer\n### END SOLUTION\n", markdown=True) == (
         "YOUR ANSWER HERE\n")
+
+
+# -- no reference in a student notebook -------------------------------------------------------
+
+#: The package's modules that hold a graded equation, the registry with its show(), and the
+#: learners built from them: a student notebook imports none of them, nor the package itself.
+FORBIDDEN = ({eq.func.__module__ for eq in EQUATIONS.values()}
+             | {"hkrl_edu.equations", "hkrl_edu.agents", "hkrl_edu.hk_controller"})
+
+
+def _reference_uses(src: str) -> list[str]:
+    """What a code cell imports or uses of the reference, found independently of make's own
+    check: imports of FORBIDDEN modules (or of a registered function or show, from anywhere in the
+    package), a plain ``import hkrl_edu...`` (which binds the whole package), and calls of show."""
+    import ast
+    import importlib
+
+    text = "\n".join("#" + ln if ln.lstrip().startswith(("%", "!")) else ln for ln in src.split("\n"))
+    tree = ast.parse(text)
+    funcs = {eq.func.__name__ for eq in EQUATIONS.values()} | {"show", "EQUATIONS"}
+    found = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            found += [a.name for a in node.names if a.name.split(".")[0] == "hkrl_edu"
+                      and (a.asname is None or a.name in FORBIDDEN)]
+        elif isinstance(node, ast.ImportFrom) and (node.module or "").startswith("hkrl_edu"):
+            for a in node.names:
+                full = f"{node.module}.{a.name}"
+                obj = getattr(importlib.import_module(node.module), a.name, None)
+                if (node.module in FORBIDDEN or full in FORBIDDEN or a.name in funcs
+                        or getattr(obj, "__module__", None) in FORBIDDEN):
+                    found.append(full)
+        elif isinstance(node, ast.Call) and getattr(node.func, "id", None) == "show":
+            found.append("show()")
+    return found
+
+
+def test_no_student_notebook_imports_a_reference_function_or_show(tmp_path, capsys):
+    """Every notebook that `hkrl-edu assignment make notebooks/` writes; notebooks 01 and 02 lose
+    no cell for it (their worked examples run on the student's own functions)."""
+    assert cli_main(["assignment", "make", str(NOTEBOOKS), "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    written = sorted(tmp_path.glob("*.ipynb"))
+    with_exercises = [p.name for p in REFS if exercise_cells(nbformat.read(p, as_version=4))]
+    assert [p.name for p in written] == with_exercises and len(written) >= 3
+    for p in REFS:
+        if p.name not in with_exercises:
+            assert f"skipped {p.name}  (no exercises: not an assignment)" in out
+    for path in written:
+        for i, cell in enumerate(nbformat.read(path, as_version=4).cells):
+            if cell.cell_type == "code":
+                assert not _reference_uses(cell.source), (path.name, i, _reference_uses(cell.source))
+    notes = [ln for ln in out.splitlines() if "left out" in ln]
+    assert not [n for n in notes if "01_" in n or "02_" in n], notes
+
+
+def test_make_removes_reference_imports_and_leaves_out_the_cells_that_use_them(tmp_path, capsys):
+    src = tmp_path / "src"
+    notebook(src / "n.ipynb", [
+        "%matplotlib inline\nimport numpy as np\nfrom hkrl_edu import actor_critic as ac, pendulum as pend\n"
+        "import hkrl_edu.ngnet\nfrom hkrl_edu.homeokinesis import probe\n"
+        "from hkrl_edu.grading import check\nfrom hkrl_edu.equations import show, PAPER_ORDER",
+        "## Eq. (s)",
+        "print(ac.s(0.5))",                       # uses the reference: left out
+        "env = pend.PendulumParams()",            # the task, not an equation: kept
+        "# Exercise: Eq. (s)\ndef s(x):\n    ### BEGIN SOLUTION\n    return x\n    ### END SOLUTION",
+        'check("s", s)',
+        "y = probe(np.zeros(2), np.eye(2), np.zeros(2))",
+    ])
+    make_assignment(src, tmp_path / "out")
+    lines = capsys.readouterr().out
+    nb = nbformat.read(tmp_path / "out" / "n.ipynb", as_version=4)
+    setup = nb.cells[0].source
+    assert "from hkrl_edu import pendulum as pend" in setup and "from hkrl_edu.grading import check" in setup
+    for gone in ("actor_critic", "ngnet", "homeokinesis", "equations", "show"):
+        assert gone not in setup, setup
+    assert nb.cells[2].cell_type == "markdown" and "`ac`" in nb.cells[2].source
+    assert nb.cells[3].source == "env = pend.PendulumParams()"
+    assert nb.cells[6].cell_type == "markdown" and "`probe`" in nb.cells[6].source
+    assert "n.ipynb, cell 2: left out (it uses the package's `ac`)" in lines
+    assert len(nb.cells) == 7
+    for cell in nb.cells:
+        if cell.cell_type == "code":
+            assert not _reference_uses(cell.source), cell.source
+    with pytest.raises(ValueError, match="no assignment"):
+        notebook(tmp_path / "plain" / "p.ipynb", ["import numpy as np"])
+        make_assignment(tmp_path / "plain", tmp_path / "o2")
+
+
+def test_the_worked_examples_run_on_the_student_s_functions():
+    """In notebooks 01 and 02 a worked example follows its equation's hidden tests and calls the
+    exercise functions, never the package (the reference notebook's solutions stand in for them)."""
+    import ast
+
+    for path in REFS[1:3]:
+        nb = nbformat.read(path, as_version=4)
+        defined: set[str] = set()
+        for cell in nb.cells:
+            if cell.cell_type != "code":
+                continue
+            src = "\n".join("#" + ln if ln.startswith("%") else ln for ln in cell.source.split("\n"))
+            tree = ast.parse(src)
+            names = {n.name for n in tree.body if isinstance(n, ast.FunctionDef)}
+            if exercise_cells(nbformat.v4.new_notebook(cells=[cell])):
+                defined |= names
+                continue
+            used = {n.id for n in ast.walk(tree) if isinstance(n, ast.Name)}
+            graded = {eq.func.__name__ for eq in EQUATIONS.values()} | {"ngnet_basis"}
+            assert not (used & graded) - defined - names, (path.name, cell.source[:80])
+            # what a student sees of the cell (also in nbgrader's release) uses no reference
+            assert not _reference_uses(student_source(cell.source)), cell.source[:80]

@@ -31,7 +31,14 @@ The package, one module per concern:
 """
 
 from hkrl_edu.grading.cases import TOLERANCES, Case, hidden_rng
-from hkrl_edu.grading.check import CheckFailed, CheckResult, FamilyResult, check, check_cases
+from hkrl_edu.grading.check import (
+    CheckFailed,
+    CheckResult,
+    FamilyResult,
+    check,
+    check_cases,
+    show,
+)
 from hkrl_edu.grading.grade import GradeReport, grade
 from hkrl_edu.grading.gradebook import cli_grade, cli_make, write_gradebook, write_messages
 from hkrl_edu.grading.notebooks import exercise_cells, make_assignment, student_source
@@ -56,6 +63,7 @@ __all__ = [
     "hidden_rng",
     "make_assignment",
     "parse_points",
+    "show",
     "student_source",
     "write_gradebook",
     "write_messages",

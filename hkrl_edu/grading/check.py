@@ -453,3 +453,25 @@ def check_cases(label: str, func, tests, *, points: float | None = None,
     if raises and res.points <= 0:
         raise CheckFailed(res)
     return res
+
+
+def show(label: str) -> None:
+    """Display equation ``label`` as :func:`hkrl_edu.equations.show` renders it (the formula and
+    the package's code), and return nothing.
+
+    The reference notebooks' show cells call this one: a show cell is an nbgrader test cell worth
+    0 points, and nbgrader reads a test cell's value as its points, warning "treating other output
+    as full credit" for anything else; a displayed output carries no value.
+    """
+    from hkrl_edu.equations import show as equation
+
+    eq = equation(label)
+    try:
+        from IPython import get_ipython
+        from IPython.display import display
+    except ImportError:  # pragma: no cover - IPython comes with every notebook
+        get_ipython = None
+    if get_ipython is not None and get_ipython() is not None:
+        display(eq)
+    else:
+        print(eq)

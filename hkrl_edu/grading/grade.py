@@ -207,7 +207,8 @@ def find_reference(source, submission: Path, labels: list[str]) -> Path | None:
 
 
 def hidden_tests(reference: Path) -> dict[str, str]:
-    """``{label: code}``: the hidden-test regions of the cells from each exercise to the next."""
+    """``{label: code}``: the hidden-test regions of the cells from each exercise to the next
+    (the show cells and the reference-only cells left out)."""
     out: dict[str, str] = {}
     label = None
     for cell in _reference(reference).cells:
@@ -218,6 +219,8 @@ def hidden_tests(reference: Path) -> dict[str, str]:
         if m:
             label = m.group(1)
         code = notebooks.hidden_code(cell.source)
+        if code.startswith(notebooks.REFERENCE_ONLY):
+            continue  # a demonstration of the package's own code, no test
         if label is not None and code and not notebooks.SHOW_RE.match(code.strip()):
             out[label] = out.get(label, "") + code
     return out

@@ -194,9 +194,15 @@ def _meta(grade_id: str, *, grade=False, solution=False, locked=False, points=No
     return meta
 
 
+#: The first line of a hidden region that makes its cell a reference-only cell (a demonstration
+#: that runs the package's own learners: the student version keeps the cell, emptied).
+REFERENCE_ONLY = "# Reference notebook only"
+
+
 def cell_roles(nb) -> list[tuple[int, str, str]]:
     """``(cell index, role, label)`` of the cells the convention gives a role: ``setup`` (the
-    import cell of ``hkrl_edu.grading``), ``show``, ``exercise``, ``check`` and ``hidden``."""
+    import cell of ``hkrl_edu.grading``), ``show``, ``exercise``, ``check``, ``hidden`` and
+    ``reference`` (a hidden region opening with :data:`REFERENCE_ONLY`; no label)."""
     roles, label = [], None
     for i, cell in enumerate(nb["cells"]):
         if cell.get("cell_type") != "code":
@@ -214,6 +220,8 @@ def cell_roles(nb) -> list[tuple[int, str, str]]:
             roles.append((i, "show", m_show.group(1)))
         elif m_check:
             roles.append((i, "check", m_check.group(1)))
+        elif HIDDEN_BEGIN in src and not visible and hidden_code(src).startswith(REFERENCE_ONLY):
+            roles.append((i, "reference", ""))
         elif HIDDEN_BEGIN in src and not visible and label is not None:
             roles.append((i, "hidden", label))
         elif label is None and "from hkrl_edu.grading import" in src:
@@ -225,9 +233,15 @@ def nbgrader_metadata(nb, name: str, points: dict, hidden_points: dict) -> dict[
     """``{cell index: nbgrader metadata}`` for the cells of :func:`cell_roles` (``name``: the
     notebook's stem, for the setup cell's grade_id)."""
     out = {}
+    stem, n_ref = name, 0
     for i, role, label in cell_roles(nb):
         if role == "setup":
-            out[i] = _meta(f"setup_{name}", locked=True)
+            # with a hidden region (show's import) it must be a test cell for nbgrader to remove it
+            hidden = HIDDEN_BEGIN in _source(nb["cells"][i])
+            out[i] = _meta(f"setup_{name}", grade=hidden, locked=True, points=0.0)
+        elif role == "reference":
+            n_ref += 1
+            out[i] = _meta(f"reference_{stem}_{n_ref}", grade=True, locked=True, points=0.0)
         elif role == "show":
             out[i] = _meta(f"show_{label}", grade=True, locked=True, points=0.0)
         elif role == "exercise":
@@ -267,32 +281,125 @@ def _student_notebook(nb, where: str):
             cell.get("metadata", {}).pop("execution", None)
         kept.append(cell)
     nb.cells = kept
-    _drop_unused_show(nb)
+    counts["left_out"] = _strip_reference(nb, where)
     return nb, counts
 
 
-_SHOW_IMPORT = re.compile(r"^from hkrl_edu\.equations import (.+)$")
+def reference_modules() -> frozenset[str]:
+    """The modules a student notebook may not import: those of the registered equations
+    (``actor_critic``, ``ngnet``, ``noise``, ``homeokinesis``), the registry and its ``show``
+    (``equations``), the learners composed of them (``agents``, ``hk_controller``) and the
+    package itself (``import hkrl_edu`` reaches every module as an attribute)."""
+    mods = {eq.func.__module__ for eq in EQUATIONS.values()}
+    return frozenset(mods | {"hkrl_edu", "hkrl_edu.equations", "hkrl_edu.agents",
+                             "hkrl_edu.hk_controller"})
 
 
-def _drop_unused_show(nb) -> None:
-    """Remove ``show`` from the imports when no student cell calls it any more (the show cells
-    were hidden regions): the student version then imports no ``show`` to print the reference."""
-    code = [c for c in nb["cells"] if c.get("cell_type") == "code"]
-    if any("show(" in c["source"] for c in code):
-        return
-    for c in code:
-        if "show" not in c["source"]:
+def _binds_reference(node, alias) -> bool:
+    """Whether one name of an import statement binds a reference (:func:`reference_modules`) or
+    something defined in one."""
+    import sys
+    import types
+
+    refs = reference_modules()
+    if node.__class__.__name__ == "Import":
+        # "import hkrl_edu.x" binds hkrl_edu itself, the whole package
+        return alias.name.split(".")[0] == "hkrl_edu" and (alias.asname is None or alias.name in refs)
+    module = node.module or ""
+    if node.level or module.split(".")[0] != "hkrl_edu":
+        return False
+    if module in refs and module != "hkrl_edu" or f"{module}.{alias.name}" in refs:
+        return True
+    # a name re-exported from elsewhere: what it is, where its module is loaded already (the
+    # package's __init__ is; nothing is imported for the sake of the check)
+    obj = getattr(sys.modules.get(module), alias.name, None)
+    if isinstance(obj, types.ModuleType):
+        return obj.__name__ in refs
+    return getattr(obj, "__module__", None) in refs
+
+
+def _parse_cell(src: str):
+    """A code cell's syntax tree, IPython's magics and shell lines read as comments (None when it
+    does not parse)."""
+    import ast
+
+    text = "\n".join("#" + ln if ln.lstrip().startswith(("%", "!")) else ln
+                     for ln in src.split("\n"))
+    try:
+        return ast.parse(text)
+    except SyntaxError:
+        return None
+
+
+def reference_imports(src: str) -> dict[str, str]:
+    """``{name bound in the cell: what it is}`` for each import of ``src`` that binds a
+    reference (:func:`reference_modules`): ``{"ac": "hkrl_edu.actor_critic", "show":
+    "hkrl_edu.equations.show"}``."""
+    import ast
+
+    tree = _parse_cell(src)
+    out: dict[str, str] = {}
+    for node in ast.walk(tree) if tree else ():
+        for a in getattr(node, "names", []) if isinstance(node, (ast.Import, ast.ImportFrom)) else []:
+            if not _binds_reference(node, a):
+                continue
+            if isinstance(node, ast.Import):
+                out[a.asname or a.name.split(".")[0]] = a.name
+            else:
+                out[a.asname or a.name] = f"{node.module}.{a.name}"
+    return out
+
+
+def _without_reference_imports(src: str) -> str:
+    """``src`` with every reference binding removed from its import statements (a statement left
+    without names goes)."""
+    import ast
+
+    tree = _parse_cell(src)
+    if tree is None:
+        return src
+    lines = src.split("\n")
+    for node in sorted((n for n in tree.body if isinstance(n, (ast.Import, ast.ImportFrom))),
+                       key=lambda n: -n.lineno):
+        keep = [a for a in node.names if not _binds_reference(node, a)]
+        if len(keep) == len(node.names):
             continue
-        lines = []
-        for line in c["source"].split("\n"):
-            m = _SHOW_IMPORT.match(line)
-            if m:
-                names = [n.strip() for n in m.group(1).split(",") if n.strip() != "show"]
-                if not names:
-                    continue
-                line = f"from hkrl_edu.equations import {', '.join(names)}"
-            lines.append(line)
-        c["source"] = "\n".join(lines)
+        node.names = keep
+        lines[node.lineno - 1:node.end_lineno] = [ast.unparse(node)] if keep else []
+    return "\n".join(lines)
+
+
+def _uses(src: str, names) -> list[str]:
+    """The ``names`` a cell's code reads."""
+    import ast
+
+    tree = _parse_cell(src)
+    used = {n.id for n in ast.walk(tree) if isinstance(n, ast.Name)} if tree else set()
+    return sorted(used & set(names))
+
+
+def _strip_reference(nb, where: str) -> list[str]:
+    """Make ``nb`` (a student version) import no reference: remove the reference bindings from its
+    imports, and replace each other code cell that still uses one by a markdown note.  Returns a
+    line per cell left out."""
+    bound: dict[str, str] = {}
+    for cell in nb["cells"]:
+        if cell.get("cell_type") == "code":
+            bound.update(reference_imports(cell["source"]))
+            cell["source"] = _without_reference_imports(cell["source"])
+    left_out = []
+    for i, cell in enumerate(nb["cells"]):
+        used = _uses(cell["source"], bound) if cell.get("cell_type") == "code" else []
+        if not used or cell.get("metadata", {}).get("nbgrader", {}).get("grade"):
+            continue
+        names = ", ".join(f"`{n}`" for n in used)
+        nb["cells"][i] = Node(cell_type="markdown", id=cell.get("id", f"cell-{i}"),
+                              metadata=Node(), source=(
+            f"*The reference notebook runs code here that uses the package's implementation "
+            f"({names}); a student notebook holds none, so it is left out. Once your exercises "
+            "pass, try it with your own functions.*"))
+        left_out.append(f"{where}, cell {i}: left out (it uses the package's {names})")
+    return left_out
 
 
 def _is_within(child: Path, parent: Path) -> bool:
@@ -318,37 +425,51 @@ def _notebook_files(source) -> tuple[list[Path], Path]:
 
 
 def make_assignment(source_dir, out_dir, *, verbose: bool = True) -> list[Path]:
-    """Write a student version of every ``.ipynb`` in ``source_dir`` to ``out_dir``.
+    """Write a student version of every assignment in ``source_dir`` (each ``.ipynb`` with at least
+    one exercise cell) to ``out_dir``; a notebook without exercises is no assignment, and is
+    skipped with a line saying so.
 
     Solution regions become ``raise NotImplementedError()`` stubs (the ``def`` line and docstring
     stay, so the signature is the reference's); hidden-test regions are removed, and a cell that
-    held only hidden code (the ``show`` cells with the package's code, the hidden tests) is
-    emptied: kept, with its nbgrader metadata, when it is an autograded test cell (nbgrader
-    autograde fills it again, so that its points count), dropped otherwise; outputs and execution
-    counts are cleared.  Running it twice gives byte-identical
-    files, and running it on student notebooks changes nothing.
+    held only hidden code (the ``show`` cells with the package's code, the hidden tests, the
+    reference-only cells) is emptied: kept, with its nbgrader metadata, when it is an autograded
+    test cell (nbgrader autograde fills it again, so that its points count), dropped otherwise;
+    outputs and execution counts are cleared.  A student version imports no reference
+    (:func:`reference_modules`): such imports are removed, and a cell that still uses one is
+    replaced by a note (one line each on stdout).  Running it twice gives byte-identical files,
+    and running it on student notebooks changes nothing.
 
     Raises
     ------
     ValueError
-        If the source does not exist or holds no notebook, if ``out_dir`` is the source folder or
-        inside it, or if a notebook's markers are unbalanced.
+        If the source does not exist or holds no notebook with an exercise, if ``out_dir`` is
+        the source folder or inside it, or if a notebook's markers are unbalanced.
     """
     files, src_dir = _notebook_files(source_dir)
     out = Path(out_dir)
     if _is_within(out.resolve(), src_dir):
         raise ValueError(f"--out must not be the source folder or inside it (it would overwrite the"
                          f" solutions), got out={str(out)!r}, source={str(source_dir)!r}")
+    notebooks = [(path, read_notebook(path)) for path in files]
+    if not any(exercise_cells(nb) for _, nb in notebooks):
+        raise ValueError(f"source holds no assignment (no '# Exercise: Eq. (LABEL)' cell), got "
+                         f"{str(source_dir)!r}")
     out.mkdir(parents=True, exist_ok=True)
     written = []
-    for path in files:
-        nb, counts = _student_notebook(read_notebook(path), where=path.name)
+    for path, nb in notebooks:
+        if not exercise_cells(nb):
+            if verbose:
+                print(f"skipped {path.name}  (no exercises: not an assignment)")
+            continue
+        nb, counts = _student_notebook(nb, where=path.name)
         target = out / path.name
         write_notebook(nb, target)
         written.append(target)
         if verbose:
             print(f"wrote {target}  ({counts['exercises']} exercises, {counts['solutions']} "
                   f"solution regions stubbed, {counts['hidden']} hidden regions removed)")
+            for line in counts["left_out"]:
+                print(f"  note: {line}")
             _warn_convention(nb, path.name)
     return written
 
