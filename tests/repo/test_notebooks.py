@@ -332,7 +332,8 @@ def test_student_notebooks_show_formulas_but_no_reference_source(tmp_path):
 
     assert main(["assignment", "make", str(ROOT / "notebooks"), "--out", str(tmp_path)]) == 0
     students = sorted(tmp_path.glob("*.ipynb"))
-    assert len(students) == len(NOTEBOOKS)
+    # the assignments: every notebook with an exercise cell
+    assert len(students) == sum('# Exercise: Eq. (' in p.read_text(encoding='utf-8') for p in NOTEBOOKS)
     for path in students:
         for cell in json.loads(path.read_text(encoding="utf-8"))["cells"]:
             src = "".join(cell["source"])
