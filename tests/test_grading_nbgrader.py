@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import copy
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -18,7 +19,8 @@ import nbformat
 import pytest
 from _grading_support import NOTEBOOKS
 
-from hkrl_edu.grading import grade
+from hkrl_edu.grading import grade, make_assignment, policy
+from hkrl_edu.grading.notebooks import nbgrader_metadata
 
 pytest.importorskip("nbgrader")
 pytestmark = pytest.mark.filterwarnings("ignore::Warning")  # nbgrader's SQLAlchemy warnings
@@ -44,13 +46,14 @@ def _small_03():
     src = nbformat.read(NOTEBOOKS / "03_pendulum.ipynb", as_version=4)
     keep = [c for c in src.cells if "nbgrader" in c.metadata
             and not c.metadata["nbgrader"]["grade_id"].startswith("setup_")]
-    setup = nbformat.v4.new_code_cell("import numpy as np\nfrom hkrl_edu.equations import show\n"
-                                      "from hkrl_edu.grading import check")
-    setup.metadata["nbgrader"] = dict(next(c for c in src.cells if "nbgrader" in c.metadata
-                                           and c.metadata["nbgrader"]["grade_id"].startswith(
-                                               "setup_")).metadata["nbgrader"])
+    # as in notebooks 01 and 02: show imported in a hidden region, so the setup is a test cell
+    setup = nbformat.v4.new_code_cell("import numpy as np\nfrom hkrl_edu.grading import check\n"
+                                      "### BEGIN HIDDEN TESTS\nfrom hkrl_edu.grading import show\n"
+                                      "### END HIDDEN TESTS")
     nb = copy.deepcopy(src)
     nb.cells = [setup] + keep
+    setup.metadata["nbgrader"] = nbgrader_metadata(nb, "03_pendulum", policy.POINTS,
+                                                   policy.HIDDEN_POINTS)[0]
     return nb
 
 
@@ -131,13 +134,29 @@ def test_nbgrader_generate_and_autograde_in_a_course_folder(tmp_path, monkeypatc
         gid = c.metadata.get("nbgrader", {}).get("grade_id", "")
         if gid in right:
             c.source = right[gid]
-    subs = {"good": good, "wrong": _fill(release, WRONG), "stub": release}
+    # a notebook handed out by `hkrl-edu assignment make` instead, answered as correctly
+    make_assignment(tmp_path / "source" / "ps", tmp_path / "made", verbose=False)
+    made = nbformat.read(tmp_path / "made" / "ps.ipynb", as_version=4)
+    for c in made.cells:
+        gid = c.metadata.get("nbgrader", {}).get("grade_id", "")
+        if gid in right:
+            c.source = right[gid]
+    subs = {"good": good, "wrong": _fill(release, WRONG), "stub": release, "made": made}
     paths = {s: _submit(tmp_path, s, "ps.ipynb", nb) for s, nb in subs.items()}
+    hidden_cells = sorted(c.metadata["nbgrader"]["grade_id"] for c in source.cells
+                          if "### BEGIN HIDDEN TESTS" in c.source)
+    assert hidden_cells == ["hidden_11", "hidden_12", "setup_03_pendulum", "show_11", "show_12"]
     for s in subs:
         res = api.autograde("ps", s, force=True, create=True)
         assert res["success"], res["error"]
+        # the log: no "treating other output as full credit" (the show cells display, returning
+        # nothing), and a checksum warning only where nbgrader restores a hidden region
+        assert "full credit" not in res["log"], (s, res["log"])
+        changed = sorted(re.findall(r"Attribute 'checksum' for cell (\S+) has changed", res["log"]))
+        assert changed == hidden_cells, (s, res["log"])
     scores = _scores(tmp_path, subs, "ps")
     assert sum(scores["good"].values()) == 8, scores["good"]
+    assert scores["made"] == scores["good"], scores["made"]  # no hidden point lost
     assert sum(scores["stub"].values()) == 0, scores["stub"]
     assert scores["wrong"]["check_11"] == 0 and scores["wrong"]["check_12"] == 2, scores["wrong"]
     # hkrl-edu assignment grade gives the same points, equation by equation
@@ -215,7 +234,7 @@ def test_the_isolated_grader_writes_nbgrader_s_gradebook(tmp_path, monkeypatch):
     assert cli_main(["assignment", "grade", "--nbgrader", str(tmp_path), "--assignment", "ps",
                      "--secret-file", str(tmp_path / "secret.txt"), "--timeout", "60"]) == 0
     scores = _scores(tmp_path, ["good", "wrong", "stub"], "ps")
-    assert scores["good"] == {"show_11": 0, "check_11": 3, "hidden_11": 1, "show_12": 0,
+    assert scores["good"] == {"setup_03_pendulum": 0, "show_11": 0, "check_11": 3, "hidden_11": 1, "show_12": 0,
                               "check_12": 3, "hidden_12": 1}, scores["good"]
     assert sum(scores["stub"].values()) == 0, scores["stub"]
     assert scores["wrong"]["check_11"] == 0 and scores["wrong"]["check_12"] == 2, scores["wrong"]
