@@ -240,3 +240,30 @@ def test_the_worked_examples_run_on_the_student_s_functions():
             assert not (used & graded) - defined - names, (path.name, cell.source[:80])
             # what a student sees of the cell (also in nbgrader's release) uses no reference
             assert not _reference_uses(student_source(cell.source)), cell.source[:80]
+
+
+#: Formulas an exercise docstring may give: definitions of its inputs, not of its result.
+INPUT_DEFINITIONS = {"8": ["M(u) = D u + D0"]}
+
+
+def test_exercise_docstrings_state_the_contract_not_the_formula():
+    """Inputs, shapes and meaning: no numpy call, no matrix product or power, and no result written
+    as arithmetic of the inputs (Eq. (4)'s once read "delta = r - V / tau + dV/dt")."""
+    import ast
+    import re
+
+    formula = re.compile(r"\b[A-Za-z_]\w*(\([^)]*\))?\s*=\s*[^,;=]*?[A-Za-z0-9_)]\s*[-+*/]\s*[A-Za-z0-9_(]")
+    seen = 0
+    for path in REFS:
+        for _, label, src in exercise_cells(nbformat.read(path, as_version=4)):
+            for node in ast.walk(ast.parse(src)):
+                if not isinstance(node, ast.FunctionDef):
+                    continue
+                doc = ast.get_docstring(node) or ""
+                for allowed in INPUT_DEFINITIONS.get(label, []):
+                    doc = doc.replace(allowed, "")
+                seen += 1
+                assert "np." not in doc and "@" not in doc and "**" not in doc, (label, doc)
+                assert not formula.search(doc), (label, formula.search(doc).group(0), doc)
+    assert seen == len(EQUATIONS) + 1  # and Eq. (2)'s basis
+    assert formula.search("delta = r - V / tau + dV/dt") and not formula.search("x_hat - x, u")
