@@ -35,7 +35,7 @@ TARGETS = {"hkrl_edu/actor_critic.py": ("ActorCritic",),
 #: the learners' own tests (docs/architecture.md, "Where a test goes")
 TESTS = ("tests/unit/test_agents.py", "tests/unit/test_hk_controller.py",
          "tests/unit/test_actor_critic.py", "tests/unit/test_safeguards.py",
-         "tests/unit/test_homeokinesis.py")
+         "tests/unit/test_homeokinesis.py", "tests/unit/test_learner_contracts.py")
 N = 30
 
 _SWAPS = {ast.Add: ast.Sub, ast.Sub: ast.Add, ast.Mult: ast.Div, ast.Div: ast.Mult,
@@ -208,14 +208,18 @@ def main(argv=None) -> int:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("-n", type=int, default=N, help=f"mutants (default {N})")
     ap.add_argument("--list", action="store_true", help="list the mutants, run nothing")
+    ap.add_argument("--only", type=int, nargs="*", default=None, metavar="I",
+                    help="run only these mutants of the sample (0-based, as --list numbers them)")
     args = ap.parse_args(argv)
     with tempfile.TemporaryDirectory(prefix="hkrl_mutants_") as tmp:
         tree = committed_copy(Path(tmp))
         mutants = sample(args.seed, args.n, tree)
         if args.list:
-            for (path, method), kind, node, text in mutants:
-                print(f"{path}:{node.lineno} {method}: {kind} -> {text[:60]!r}")
+            for i, ((path, method), kind, node, text) in enumerate(mutants):
+                print(f"{i:2d} {path}:{node.lineno} {method}: {kind} -> {text[:60]!r}")
             return 0
+        if args.only is not None:
+            mutants = [mutants[i] for i in args.only]
         check = subprocess.run([sys.executable, "-c", "import hkrl_edu; print(hkrl_edu.__file__)"],
                                cwd=tree, env={**os.environ, "PYTHONPATH": str(tree)},
                                capture_output=True, text=True, check=True).stdout.strip()

@@ -1,0 +1,74 @@
+"""The learners' contracts with their callers, beyond the equations: a result does not depend on
+how an input is passed, and a divergence warning points at the caller's line. Each test kills a
+mutant that the sampled mutation run (tests/repo/mutation_sample.py) found surviving."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+
+from hkrl_edu.hk_controller import HomeokineticController
+from hkrl_edu.hk_params import DivergenceError, DivergenceWarning, HomeokineticParams
+from hkrl_edu.homeokinesis import motor_command
+
+
+def _two():
+    # the model fed the probe (model_input "y"): steps need no executed command
+    return [HomeokineticController(2, 2, (3,), HomeokineticParams(model_input="y"))
+            for _ in range(2)]
+
+
+def test_a_sensor_vector_given_as_a_list_is_the_same_vector_as_an_array():
+    """hk.step on nested lists of floats (the validating path) equals hk.step on the float64
+    array (the fast path), step after step: the same probe K = tanh(C x + C0) and the same
+    parameters learned."""
+    a, b = _two()
+    rng = np.random.default_rng(3)
+    for _ in range(4):
+        x = rng.uniform(-0.5, 0.5, (3, 2))
+        Ka, Kb = a.step(x.tolist()), b.step(x)
+        np.testing.assert_array_equal(Ka, Kb)
+        assert np.all(np.abs(Ka) < 1) and np.any(Ka != 0)
+    for name in ("C", "C0", "D", "D0"):
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
+
+
+def test_the_begin_trial_vector_given_as_a_list_is_the_same_vector_as_an_array():
+    a, b = _two()
+    x = np.array([[0.1, -0.2], [0.3, 0.1], [-0.2, 0.2]])
+    rows = np.array([True, False, True])
+    np.testing.assert_array_equal(a.begin_trial(x.tolist(), rows), b.begin_trial(x, rows))
+
+
+def test_an_exact_mode_divergence_warning_points_at_the_callers_line():
+    """on_divergence="warn": the one DivergenceWarning is attributed to the line that called
+    hk.step (this file), not to a line inside the package. The runaway case: n = m = 12, exact
+    mode, eps_C = 0.05 on a linear system x' = 0.5 x + D u + noise, u = s(K)."""
+    rng = np.random.default_rng(0)
+    n = m = 12
+    C = np.eye(n) + 0.3 * rng.standard_normal((m, n))
+    c = HomeokineticController(n, m, (), HomeokineticParams(mode="exact", eps_C=0.05), C_init=C)
+    D_true = rng.standard_normal((n, m)) / np.sqrt(m)
+    x, u = np.zeros(n), None
+    with warnings.catch_warnings(record=True) as caught, np.errstate(all="ignore"):
+        warnings.simplefilter("always")
+        for _ in range(40):
+            try:
+                K = c.step(x, u_prev=u)
+            except DivergenceError:  # later, the saturated loop's R R^T turns singular
+                break
+            u = motor_command(0.0, K, 1.0)
+            x = 0.5 * x + D_true @ u + 0.01 * rng.standard_normal(n)
+    hits = [w for w in caught if issubclass(w.category, DivergenceWarning)]
+    assert len(hits) == 1, [str(w.message) for w in caught]
+    assert hits[0].filename == __file__, hits[0].filename
+    assert "exceeds 1e+06" in str(hits[0].message)
+
+
+@pytest.mark.parametrize("bad", [[[0.1, np.nan]] * 3, [[0.1, 0.2]] * 2])
+def test_a_list_that_is_not_a_finite_vector_of_the_batch_is_refused(bad):
+    c = HomeokineticController(2, 2, (3,), HomeokineticParams())
+    with pytest.raises(ValueError, match="x"):
+        c.step(bad)
