@@ -282,6 +282,7 @@ def _dispatch(args) -> int | None:
     if args.command == "assignment":
         from hkrl_edu.grading import cli_grade, cli_make
 
+        _check_assignment_paths(args)
         return cli_make(args) if args.action == "make" else cli_grade(args)
     raise AssertionError(args.command)  # pragma: no cover
 
@@ -415,6 +416,33 @@ def _check_writable_file(option: str, path: Path) -> None:
             break
     if path.exists() and not os.access(path, os.W_OK):
         raise ValueError(f"{option} {path} exists and is not writable")
+
+
+def _check_writable_folder(option: str, path: Path) -> None:
+    """Refuse an output folder under a file, or whose nearest existing folder is not writable."""
+    for p in [path, *path.parents]:
+        if p.exists():
+            if not p.is_dir():
+                raise ValueError(f"{option} {path}: {p} is a file, not a folder")
+            if not os.access(p, os.W_OK):
+                raise ValueError(f"{option} {path}: the folder {p} is not writable")
+            return
+
+
+def _check_assignment_paths(args) -> None:
+    """Refuse, before any work, a ``--source`` that holds no notebook and an output (``make
+    --out``, ``grade --gradebook/--messages/--report``) that cannot be written."""
+    if args.action == "make":
+        _check_writable_folder("--out", Path(args.out))
+        return
+    src = args.source
+    if src is not None and not (src.is_dir() or (src.is_file() and src.suffix == ".ipynb")):
+        what = "does not exist" if not src.exists() else "is not a notebook (.ipynb)"
+        raise ValueError(f"--source {src} {what}: give the reference notebooks, a folder or one "
+                         ".ipynb file")
+    for option in ("gradebook", "messages", "report"):
+        if getattr(args, option) is not None:
+            _check_writable_file(f"--{option}", Path(getattr(args, option)))
 
 
 def cli_video(args) -> int:
