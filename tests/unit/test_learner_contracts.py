@@ -72,3 +72,24 @@ def test_a_list_that_is_not_a_finite_vector_of_the_batch_is_refused(bad):
     c = HomeokineticController(2, 2, (3,), HomeokineticParams())
     with pytest.raises(ValueError, match="x"):
         c.step(bad)
+
+
+@pytest.mark.parametrize("controller", ["rl", "hk"])
+def test_a_learner_restored_from_a_state_goes_on_as_the_original_would(controller):
+    """Learner.get_state -> set_state into a learner built with other seeds: the next commands are
+    the original's, bit for bit (the random streams are part of the state: a restored rl learner
+    draws the original's next noise)."""
+    from hkrl_edu.experiments import PendulumConfig
+
+    cfg = PendulumConfig() if controller == "rl" else PendulumConfig(
+        hk=HomeokineticParams(model_input="y", sensor_noise=0.05))
+    rng = np.random.default_rng(4)
+    xs = np.stack([rng.uniform(-np.pi, np.pi, (10, 2)), rng.uniform(-6, 6, (10, 2))], axis=-1)
+    a, b = cfg.learner(controller, 2, seeds=[1, 2]), cfg.learner(controller, 2, seeds=[7, 8])
+    a.start_trial()
+    a.step(xs[0], np.zeros(2), learn=False, learn_probe=False)
+    for x in xs[1:5]:
+        a.step(x, np.cos(x[:, 0]))
+    b.set_state(a.get_state())
+    for x in xs[5:]:
+        np.testing.assert_array_equal(a.step(x, np.cos(x[:, 0])), b.step(x, np.cos(x[:, 0])))
