@@ -81,7 +81,7 @@ def command(A, n, sigma, u_max: float = 1.0):
 
 @equation("3", r"\Delta w_i^A = \eta^A \delta_t \mathbf{n}_t "
                r"\frac{\partial A(x_t; w^A)}{\partial w_i^A}")
-def actor_update(delta, n, dA_dw, eta_A: float, dt: float):
+def actor_update(delta, n, dA_dw, eta_A: float, dt: float, out=None):
     r"""Eq. (3): actor update, Delta w^A = eta^A delta n dA/dw^A (times dt, an Euler step).
 
     The correlation of the TD error :math:`\delta` with the probe :math:`\mathbf n` that shaped the
@@ -99,13 +99,18 @@ def actor_update(delta, n, dA_dw, eta_A: float, dt: float):
         Actor learning rate :math:`\eta^A`.
     dt : float, > 0
         Time step: the continuous rule is applied as an Euler step.
+    out : ndarray, shape (..., *out, K), optional
+        Where to write the result (numpy's ``out``: the same bits, no new array; the learners
+        reuse one buffer per step).
 
     Returns
     -------
     ndarray, shape (..., *out, K)
         :math:`\Delta w^A`.
     """
-    return (eta_A * dt) * (np.asarray(delta) * np.asarray(n))[..., None] * np.asarray(dA_dw)
+    # Delta w^A = (eta^A dt) delta n dA/dw
+    return np.multiply((eta_A * dt) * (np.asarray(delta) * np.asarray(n))[..., None],
+                       np.asarray(dA_dw), out=out)
 
 
 @equation("4", r"\delta_t = r_t - \frac{1}{\tau} V_t + \dot{V}_t")
@@ -149,7 +154,7 @@ def td_error_euler(r, V, V_prev, dt: float, tau: float):
 
 
 @equation("12", r"\dot{w}_i = \eta^C \delta(t) \frac{\partial V(x(t - \Delta t); w)}{\partial w_i}")
-def critic_update(delta, dV_dw_prev, eta_C: float, dt: float):
+def critic_update(delta, dV_dw_prev, eta_C: float, dt: float, out=None):
     r"""Eq. (12): critic update, Delta w = eta^C delta(t) dV(x(t - dt); w)/dw * dt (TD(0)).
 
     This is Doya's (2000) "single-step eligibility" rule (his Eq. 15), applied as an Euler step.
@@ -165,10 +170,13 @@ def critic_update(delta, dV_dw_prev, eta_C: float, dt: float):
         Critic learning rate :math:`\eta^C`.
     dt : float, > 0
         Time step (s).
+    out : ndarray, shape (..., *F), optional
+        Where to write the result (numpy's ``out``, as in :func:`actor_update`).
     """
     g = np.asarray(dV_dw_prev)
     d = np.asarray(delta)
-    return (eta_C * dt) * d.reshape(d.shape + (1,) * (g.ndim - d.ndim)) * g
+    # Delta w = (eta^C dt) delta(t) dV(x(t - dt))/dw
+    return np.multiply((eta_C * dt) * d.reshape(d.shape + (1,) * (g.ndim - d.ndim)), g, out=out)
 
 
 @equation("sigma", r"\sigma = \sigma_0 \min\left\{1, \max\left\{0, \frac{V_1 - V(t)}{V_1 - V_0}"
@@ -274,6 +282,7 @@ class ActorCritic:
         self.valid = np.zeros(self.batch_shape, dtype=bool)
         self.e_V = np.zeros(fshape) if params.kappa else None
         self.e_A = np.zeros(fshape) if params.kappa else None
+        self._dw = np.empty(fshape)  # the buffer of each step's critic and actor increments
 
     # -- pieces ---------------------------------------------------------------------------------
     def features(self, x) -> np.ndarray:
@@ -324,10 +333,10 @@ class ActorCritic:
         delta = np.where(rows, td_error_euler(r, V, self.V_prev, p.dt, p.tau), 0.0)
         if rows.any():
             dV_dw, n, dA_dw = self._gradients(rows)
-            # Eq. (12): critic, on the basis of the previous state
-            self.w_V += critic_update(delta, dV_dw, p.eta_C, p.dt)
+            # Eq. (12): critic, on the basis of the previous state (its increment in self._dw)
+            self.w_V += critic_update(delta, dV_dw, p.eta_C, p.dt, out=self._dw)
             # Eq. (3): actor, correlating delta with the probe that shaped the previous command
-            self.w_A += actor_update(self.per_output(delta), n, dA_dw, p.eta_A, p.dt)
+            self.w_A += actor_update(self.per_output(delta), n, dA_dw, p.eta_A, p.dt, out=self._dw)
         return delta
 
     def _gradients(self, rows):

@@ -350,3 +350,25 @@ def test_row_mask_reads_none_masks_and_indices_and_names_the_parameter():
         row_mask(np.array([3]), (3,))
     with pytest.raises(ValueError, match="rows"):
         row_mask("all", (3,))
+
+
+def test_updates_written_into_out_equal_the_plain_equations_to_the_last_bit():
+    """critic_update / actor_update with ``out=`` (the learners' reused buffer) give the bits of the
+    plain expressions of Eq. (12) and Eq. (3), for one NGnet and for per-axis NGnets."""
+    rng = np.random.default_rng(5)
+    for fshape in ((7, 225), (4, 12, 225)):
+        delta = rng.standard_normal(fshape[:1])
+        g = rng.random(fshape)
+        n = rng.standard_normal(fshape[:-1])
+        d = delta.reshape(delta.shape + (1,) * (len(fshape) - 1))
+        out = np.empty(fshape)
+        # Eq. (12): (eta_C dt) delta dV/dw, written out
+        plain_c = (1.0 * 0.02) * d * g
+        assert critic_update(delta, g, 1.0, 0.02, out=out) is out
+        assert np.array_equal(out, plain_c) and np.array_equal(critic_update(delta, g, 1.0, 0.02), plain_c)
+        # Eq. (3): (eta_A dt) delta n dA/dw, written out
+        dn = delta.reshape(delta.shape + (1,) * (n.ndim - 1)) * n
+        plain_a = (5.0 * 0.02) * dn[..., None] * g
+        assert actor_update(delta.reshape(dn.shape[:1] + (1,) * (n.ndim - 1)), n, g, 5.0, 0.02,
+                            out=out) is out
+        assert np.array_equal(out, plain_a)
