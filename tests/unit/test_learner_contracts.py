@@ -93,3 +93,24 @@ def test_a_learner_restored_from_a_state_goes_on_as_the_original_would(controlle
     b.set_state(a.get_state())
     for x in xs[5:]:
         np.testing.assert_array_equal(a.step(x, np.cos(x[:, 0])), b.step(x, np.cos(x[:, 0])))
+
+
+def test_a_hexapod_learners_rows_do_not_depend_on_the_batch():
+    """The hk learner on the hexapod's 12 axes (n = m = 12, the command fed back as u_prev):
+    row 1 of a batch of 2 commands, step after step, what the same row alone commands."""
+    from hkrl_edu.experiments import HexapodConfig
+
+    cfg = HexapodConfig()
+    rng = np.random.default_rng(5)
+    obs = rng.uniform(-0.3, 0.3, (6, 2, 24))
+    pair, alone = cfg.learner("hk", 2, seeds=[3, 4]), cfg.learner("hk", 1, seeds=[4])
+    for ln in (pair, alone):
+        ln.start_trial()
+    u2 = pair.step(obs[0], np.zeros(2), learn=False, learn_probe=False)
+    u1 = alone.step(obs[0, 1:], np.zeros(1), learn=False, learn_probe=False)
+    for o in obs[1:]:
+        np.testing.assert_array_equal(u2[1:], u1)
+        assert u2.shape == (2, 12) and np.all(np.abs(u2) < 1)
+        u2, u1 = pair.step(o, o[:, 0]), alone.step(o[1:], o[1:, 0])
+    np.testing.assert_array_equal(u2[1:], u1)
+    np.testing.assert_array_equal(pair.hk.C[1], alone.hk.C[0])
