@@ -197,7 +197,13 @@ def test_make_removes_reference_imports_and_leaves_out_the_cells_that_use_them(t
         "# Exercise: Eq. (s)\ndef s(x):\n    ### BEGIN SOLUTION\n    return x\n    ### END SOLUTION",
         'check("s", s)',
         "y = probe(np.zeros(2), np.eye(2), np.zeros(2))",
+        "assert ac.s(0.0) == 0",                  # an autograded test cell: kept, with a warning
     ])
+    raw = nbformat.read(src / "n.ipynb", as_version=4)
+    raw.cells[7].metadata["nbgrader"] = {"grade": True, "grade_id": "t", "locked": True,
+                                         "points": 1.0, "schema_version": 3, "solution": False,
+                                         "task": False}
+    nbformat.write(raw, src / "n.ipynb")
     make_assignment(src, tmp_path / "out")
     lines = capsys.readouterr().out
     nb = nbformat.read(tmp_path / "out" / "n.ipynb", as_version=4)
@@ -209,8 +215,9 @@ def test_make_removes_reference_imports_and_leaves_out_the_cells_that_use_them(t
     assert nb.cells[3].source == "env = pend.PendulumParams()"
     assert nb.cells[6].cell_type == "markdown" and "`probe`" in nb.cells[6].source
     assert "n.ipynb, cell 2: left out (it uses the package's `ac`)" in lines
-    assert len(nb.cells) == 7
-    for cell in nb.cells:
+    assert "n.ipynb, cell 7: an autograded test cell that uses the package's `ac`: kept" in lines
+    assert len(nb.cells) == 8 and nb.cells[7].source == "assert ac.s(0.0) == 0"
+    for cell in nb.cells[:7]:
         if cell.cell_type == "code":
             assert not _reference_uses(cell.source), cell.source
     with pytest.raises(ValueError, match="no assignment"):

@@ -380,8 +380,8 @@ def _uses(src: str, names) -> list[str]:
 
 def _strip_reference(nb, where: str) -> list[str]:
     """Make ``nb`` (a student version) import no reference: remove the reference bindings from its
-    imports, and replace each other code cell that still uses one by a markdown note.  Returns a
-    line per cell left out."""
+    imports, and replace each other code cell that still uses one by a markdown note (an
+    autograded test cell stays: its points would be lost).  Returns a line per such cell."""
     bound: dict[str, str] = {}
     for cell in nb["cells"]:
         if cell.get("cell_type") == "code":
@@ -390,9 +390,13 @@ def _strip_reference(nb, where: str) -> list[str]:
     left_out = []
     for i, cell in enumerate(nb["cells"]):
         used = _uses(cell["source"], bound) if cell.get("cell_type") == "code" else []
-        if not used or cell.get("metadata", {}).get("nbgrader", {}).get("grade"):
+        if not used:
             continue
         names = ", ".join(f"`{n}`" for n in used)
+        if cell.get("metadata", {}).get("nbgrader", {}).get("grade"):  # points: it must stay
+            left_out.append(f"{where}, cell {i}: an autograded test cell that uses the package's "
+                            f"{names}: kept (write it without them)")
+            continue
         nb["cells"][i] = Node(cell_type="markdown", id=cell.get("id", f"cell-{i}"),
                               metadata=Node(), source=(
             f"*The reference notebook runs code here that uses the package's implementation "
