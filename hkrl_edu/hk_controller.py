@@ -40,6 +40,7 @@ from hkrl_edu.homeokinesis import (
     model_prediction,
     model_update,
     motor_error,
+    probe,
     response_chi_nu,
 )
 
@@ -272,11 +273,9 @@ class HomeokineticController:
             self.x_prev2 = self.x_prev
             self.z_prev2 = self.z_prev
             self.valid2 = self.valid
-        # Eq. (6) with the updated C, C0: z = C x + C0 (kept for the next update's g, g'), K = g(z),
-        # the bits of probe(x, C, C0) with z formed once
-        z = affine(self.C, x, self.C0)
-        K = g(z)
-        self.z_prev = z
+        # Eq. (6) with the updated C, C0; z is kept for the next update's g, g'
+        K = probe(x, self.C, self.C0)
+        self.z_prev = affine(self.C, x, self.C0)
         self.x_prev = x if x_owned else x.copy()
         self.y_prev = K.copy()
         self.valid = np.ones(self.batch_shape, dtype=bool)
@@ -310,9 +309,8 @@ class HomeokineticController:
         if self.sensor_noise > 0.0:
             x = self._noisy(x, rng, noise)
         self.reset_history(rows)
-        # Eq. (6): K = g(z), z = C x + C0 (probe(x, C, C0) with z formed once)
+        K = probe(x, self.C, self.C0)
         z = affine(self.C, x, self.C0)
-        K = g(z)
         r = rows[..., None]
         if self.timing == "paper":
             self.x_prev2 = np.where(r, self.x_prev, self.x_prev2)

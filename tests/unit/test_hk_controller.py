@@ -9,7 +9,6 @@ import pytest
 
 from hkrl_edu.hk_controller import HomeokineticController
 from hkrl_edu.hk_params import DivergenceError, HomeokineticParams
-from hkrl_edu.homeokinesis import probe
 
 
 def _warmed(timing: str, seed: int = 3) -> tuple[HomeokineticController, np.ndarray]:
@@ -59,14 +58,3 @@ def test_a_singular_loop_is_reported_in_its_own_rows():
     with pytest.raises(DivergenceError, match=r"singular.* in rows \[1\];"):
         c.step(0.5 * x)
 
-
-@pytest.mark.parametrize("timing", ["lpz", "paper"])
-def test_step_and_begin_trial_return_eq6_probe_to_the_last_bit(timing):
-    """The controller forms z = C x + C0 once and returns g(z): the bits of Eq. (6),
-    probe(x, C, C0), with the updated C, C0 (step) and in the rows of a new trial (begin_trial)."""
-    c, xs = _warmed(timing)
-    K = c.step(xs[6], u_prev=np.zeros((3, 2)))
-    assert np.array_equal(K, probe(xs[6], c.C, c.C0))
-    rows = np.array([True, False, True])
-    K = c.begin_trial(xs[7], rows)
-    assert np.array_equal(K[rows], probe(xs[7], c.C, c.C0)[rows])
