@@ -57,4 +57,3 @@ def test_a_singular_loop_is_reported_in_its_own_rows():
     c.step(x)
     with pytest.raises(DivergenceError, match=r"singular.* in rows \[1\];"):
         c.step(0.5 * x)
-
