@@ -1,6 +1,7 @@
 """Per-step cost of the learners, split by part, and the learners' overhead on the hexapod env.
 
-    python benchmarks/bench_learners.py [--steps N] [--out docs/benchmarks_learners.md]
+    python benchmarks/bench_learners.py [--steps N] [--physics-hz 100 200 400] [--out docs/benchmarks_learners.md]
+    python benchmarks/bench_learners.py --hexapod-only --runs 10 --physics-hz 100 200 400
 
 1. Pendulum (Fig. 2): one vectorised batch of B = 50 experiments per controller, profiled with
    cProfile; the time per control step is split into the exact solver (pendulum.simulate), the
@@ -155,35 +156,69 @@ def hexapod_overhead(controller: str, steps: int, repeats: int = 3, runs: int = 
     :func:`~hkrl_edu.experiments.trial.run_trial`, at most ``steps`` steps), then the same envs
     alone replaying the same actions (so the physics does exactly the same work: its cost depends
     on the motion), interleaved, best of ``repeats``. Both timings include the resets. Times are
-    per run and control step."""
+    per run and control step: wall (env, env + learner, overhead in %) and the same three in the
+    CPU time of this process (PyBullet runs in it; the steadier figure on a loaded machine)."""
     from hkrl_edu.experiments.trial import run_trial
 
     kw = {} if physics_hz is None else {"physics_hz": physics_hz}
     cfg = HexapodConfig(**kw)
     seeds = [1 + i for i in range(runs)]
-    env_only, env_learner = [], []
+    env_only, env_learner, cpu_env, cpu_learner = [], [], [], []
     for _ in range(repeats):
         envs = [cfg.env() for _ in range(runs)]
         learner = cfg.learner(controller, runs)
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         actions = run_trial(envs, learner, seeds, record=("u",), max_steps=steps).records["u"]
         env_learner.append(time.perf_counter() - t)
+        cpu_learner.append(time.process_time() - c)
         for env in envs:
             env.close()
 
         envs = [cfg.env() for _ in range(runs)]
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         for env, seed in zip(envs, seeds):
             env.reset(seed=seed)
         for a in actions:
             for i, env in enumerate(envs):
                 env.step(a[i])
         env_only.append(time.perf_counter() - t)
+        cpu_env.append(time.process_time() - c)
         for env in envs:
             env.close()
-    a, b = min(env_only), min(env_learner)
     n = len(actions) * runs
-    return a / n * 1e6, b / n * 1e6, 100 * (b - a) / a
+    out = []
+    for env_t, full_t in ((env_only, env_learner), (cpu_env, cpu_learner)):
+        a, b = min(env_t), min(full_t)
+        out += [a / n * 1e6, b / n * 1e6, 100 * (b - a) / a]
+    return tuple(out)
+
+
+def hexapod_lines(controllers, runs, steps: int, physics_hz, repeats: int = 3) -> list[str]:
+    """The markdown table of :func:`hexapod_overhead` at each physics rate, with the load."""
+    import os
+
+    lines = ["| controller | physics (Hz) | runs per batch R | env.step, wall / CPU (us) | "
+             "env.step + learner.step, wall / CPU (us) | learner overhead, wall | "
+             "learner overhead, CPU | load (1 min) |", "|---|---|---|---|---|---|---|---|"]
+    for hz in physics_hz:
+        for c in controllers:
+            for R in runs:
+                aw, bw, pw, ac, bc, pc = hexapod_overhead(c, steps, repeats, runs=R, physics_hz=hz)
+                lines.append(f"| {c} | {hz} | {R} | {aw:.0f} / {ac:.0f} | {bw:.0f} / {bc:.0f} | "
+                             f"{pw:+.1f} % | {pc:+.1f} % | {os.getloadavg()[0]:.2f} |")
+                print(lines[-1], flush=True)
+    return lines
+
+
+def _cpu_model() -> str:
+    """The CPU's model name (``lscpu``'s "Model name", from /proc/cpuinfo), else the machine."""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
 
 
 def main(argv=None):
@@ -197,16 +232,42 @@ def main(argv=None):
     ap.add_argument("--repeats", type=int, default=3, help="repeats of the Fig. 2 ratio (best kept)")
     ap.add_argument("--fig2-ratio", action="store_true",
                     help="only Fig. 2's ratio to the integration-only loop: print its table")
+    ap.add_argument("--physics-hz", type=int, nargs="+", default=[HexapodConfig().physics_hz],
+                    help="hexapod physics rates to measure the overhead at (default: the config's)")
+    ap.add_argument("--hexapod-only", action="store_true",
+                    help="only the hexapod overhead table (--runs, --physics-hz): print it")
+    ap.add_argument("--controllers", nargs="+", default=["rl", "hk"], choices=["rl", "hk"],
+                    help="controllers of the hexapod table")
+    ap.add_argument("--append", action="store_true",
+                    help="with --fig2-ratio or --hexapod-only: append the table to --out as a dated "
+                         "section (command, CPU model, load) instead of only printing it")
     args = ap.parse_args(argv)
-    if args.fig2_ratio:
-        print("\n".join(fig2_ratio_lines(args.steps, args.repeats)))
+    if args.fig2_ratio or args.hexapod_only:
+        import os
+        import sys
+
+        load0 = os.getloadavg()
+        if args.fig2_ratio:
+            part = fig2_ratio_lines(args.steps, args.repeats)
+        else:
+            part = hexapod_lines(args.controllers, args.runs, args.hex_steps, args.physics_hz)
+        print("\n".join(part))
+        if args.append:
+            cmd = " ".join(["python benchmarks/bench_learners.py"] + sys.argv[1:])
+            head = [f"## {datetime.date.today()}, {_cpu_model()}, {os.cpu_count()} CPUs: `{cmd}`", "",
+                    f"Load average (1/5/15 min) {'/'.join(f'{v:.2f}' for v in load0)} at the start, "
+                    f"{'/'.join(f'{v:.2f}' for v in os.getloadavg())} at the end.", ""]
+            with args.out.open("a") as f:
+                f.write("\n" + "\n".join(head + part) + "\n")
+            print(f"appended to {args.out}")
         return
     import os
 
     load0 = os.getloadavg()[0]
-    lines = [f"## Learners: per-step cost ({datetime.date.today()}, {platform.processor() or platform.machine()}, "
+    lines = [f"## Learners: per-step cost ({datetime.date.today()}, {_cpu_model()}, "
              f"{os.cpu_count()} CPUs, `python benchmarks/bench_learners.py --steps {args.steps} "
-             f"--hex-steps {args.hex_steps} --runs {' '.join(map(str, args.runs))}`)", "", "LOAD_LINE", ""]
+             f"--hex-steps {args.hex_steps} --runs {' '.join(map(str, args.runs))} --physics-hz "
+             f"{' '.join(map(str, args.physics_hz))}`)", "", "LOAD_LINE", ""]
     lines += ["### Pendulum, B = 50 experiments per batch (one process)", "",
               "| controller | us per control step (whole batch) | " + " | ".join(GROUPS) + " | numpy / other |",
               "|---|---|" + "---|" * (len(GROUPS) + 1)]
@@ -219,14 +280,10 @@ def main(argv=None):
               "overhead); the wall column is measured without the profiler.", ""]
     lines += ["### Hexapod: env alone (replaying the learner's actions) vs env + learner, side by side (best of 3)", "",
               "Per run and control step; R runs share one batched learner (one PyBullet client "
-              f"per run), at the default physics rate ({HexapodConfig().physics_hz} Hz).", "",
-              "| controller | runs per batch R | env.step (us) | env.step + learner.step (us) | learner overhead |",
-              "|---|---|---|---|---|"]
-    for c in ("rl", "hk"):
-        for R in args.runs:
-            a, b, pct = hexapod_overhead(c, args.hex_steps, runs=R)
-            lines.append(f"| {c} | {R} | {a:.0f} | {b:.0f} | {pct:+.1f} % |")
-            print(lines[-1], flush=True)
+              f"per run); the default physics rate is {HexapodConfig().physics_hz} Hz. Wall and "
+              "CPU time of the process (PyBullet runs in it); the load average (1 min) after each "
+              "row.", ""]
+    lines += hexapod_lines(args.controllers, args.runs, args.hex_steps, args.physics_hz)
     lines += ["", "### Fig. 2: the loop against the integration-only loop over the same steps", ""]
     lines += fig2_ratio_lines(args.steps, args.repeats)
     lines[2] = (f"Load average at start {load0:.2f}, at end {os.getloadavg()[0]:.2f} (a load above "
