@@ -114,3 +114,26 @@ def test_a_hexapod_learners_rows_do_not_depend_on_the_batch():
         u2, u1 = pair.step(o, o[:, 0]), alone.step(o[1:], o[1:, 0])
     np.testing.assert_array_equal(u2[1:], u1)
     np.testing.assert_array_equal(pair.hk.C[1], alone.hk.C[0])
+
+
+@pytest.mark.parametrize("controller", ["rl", "hk"])
+def test_a_new_trial_in_one_row_starts_it_there_and_leaves_the_other_alone(controller):
+    """new_trial in row 0 of 2: row 1 commands what it commands without a trial boundary; row 0
+    starts its new trial (a fresh noise draw for rl, a cleared history for hk) and commands
+    otherwise."""
+    from hkrl_edu.experiments import PendulumConfig
+
+    cfg = PendulumConfig()
+    rng = np.random.default_rng(9)
+    xs = np.stack([rng.uniform(-np.pi, np.pi, (6, 2)), rng.uniform(-6, 6, (6, 2))], axis=-1)
+    a, b = cfg.learner(controller, 2, seeds=[1, 2]), cfg.learner(controller, 2, seeds=[1, 2])
+    for ln in (a, b):
+        ln.start_trial()
+        ln.step(xs[0], np.zeros(2), learn=False, learn_probe=False)
+    for x in xs[1:5]:
+        a.step(x, np.cos(x[:, 0]))
+        b.step(x, np.cos(x[:, 0]))
+    ua = a.step(xs[5], np.ones(2), new_trial=np.array([True, False]), obs_new=xs[0])
+    ub = b.step(xs[5], np.ones(2))
+    assert ua[1] == ub[1] and ua[0] != ub[0]
+    assert np.all(np.abs(ua) < 1)
