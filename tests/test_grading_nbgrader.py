@@ -44,9 +44,11 @@ def _course(root, notebooks: dict):
 
 def _small_03():
     src = nbformat.read(NOTEBOOKS / "03_pendulum.ipynb", as_version=4)
+    # the equations' cells (the reference-only demonstrations, which run the package's learners
+    # for minutes, are left out)
     keep = [c for c in src.cells if "nbgrader" in c.metadata
-            and not c.metadata["nbgrader"]["grade_id"].startswith("setup_")]
-    # as in notebooks 01 and 02: show imported in a hidden region, so the setup is a test cell
+            and not c.metadata["nbgrader"]["grade_id"].startswith(("setup_", "reference_"))]
+    # as in the notebook: show imported in a hidden region, so the setup is a test cell
     setup = nbformat.v4.new_code_cell("import numpy as np\nfrom hkrl_edu.grading import check\n"
                                       "### BEGIN HIDDEN TESTS\nfrom hkrl_edu.grading import show\n"
                                       "### END HIDDEN TESTS")

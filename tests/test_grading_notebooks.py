@@ -11,7 +11,7 @@ from _grading_support import NOTEBOOKS, notebook
 from hkrl_edu.cli import main as cli_main
 from hkrl_edu.equations import EQUATIONS
 from hkrl_edu.grading import exercise_cells, make_assignment, policy, student_source
-from hkrl_edu.grading.notebooks import cell_roles, nbgrader_metadata
+from hkrl_edu.grading.notebooks import REFERENCE_ONLY, cell_roles, hidden_code, nbgrader_metadata
 
 REFS = sorted(NOTEBOOKS.glob("*.ipynb"))
 
@@ -54,7 +54,10 @@ def refdir(tmp_path):
 def test_make_stubs_solutions_and_empties_the_show_and_hidden_cells(refdir, tmp_path, capsys):
     out = tmp_path / "student"
     assert make_assignment(refdir, out) == [out / "03_pendulum.ipynb"]
-    assert "2 exercises, 2 solution regions stubbed, 4 hidden regions removed" in capsys.readouterr().out
+    printed = capsys.readouterr().out
+    # the setup's show import, 2 show cells, 2 hidden tests and 2 reference-only cells; no note
+    assert "2 exercises, 2 solution regions stubbed, 7 hidden regions removed" in printed
+    assert "note:" not in printed and "warning:" not in printed, printed
     nb = nbformat.read(out / "03_pendulum.ipynb", as_version=4)
     nbformat.validate(nb)
     text = (out / "03_pendulum.ipynb").read_text()
@@ -66,12 +69,15 @@ def test_make_stubs_solutions_and_empties_the_show_and_hidden_cells(refdir, tmp_
         assert f"def {name}(" in src and "    raise NotImplementedError()" in src
         assert "return" not in src
     ref = nbformat.read(refdir / "03_pendulum.ipynb", as_version=4)
-    # the autograded show and hidden-test cells stay, empty, with their metadata: nbgrader
-    # autograde fills them again, so that a student's hidden points count under nbgrader too
+    # the autograded show, hidden-test and reference-only cells stay, empty, with their metadata:
+    # nbgrader autograde fills them again, so that a student's hidden points count under nbgrader too
     assert len(nb.cells) == len(ref.cells)
     emptied = [c.metadata["nbgrader"]["grade_id"] for c in nb.cells
                if c.cell_type == "code" and not c.source.strip()]
-    assert emptied == ["show_11", "hidden_11", "show_12", "hidden_12"]
+    assert emptied == ["show_11", "hidden_11", "show_12", "hidden_12", "reference_03_pendulum_1",
+                       "reference_03_pendulum_2"]
+    setup = next(c for c in nb.cells if c.metadata.get("nbgrader", {}).get("grade_id") == "setup_03_pendulum")
+    assert "from hkrl_edu.grading import check" in setup.source and "show" not in setup.source
     assert any(c.source == 'check("11", td_error_euler)' for c in nb.cells)
     for cell in nb.cells:
         if cell.cell_type == "code":
@@ -167,8 +173,9 @@ def _reference_uses(src: str) -> list[str]:
 
 
 def test_no_student_notebook_imports_a_reference_function_or_show(tmp_path, capsys):
-    """Every notebook that `hkrl-edu assignment make notebooks/` writes; notebooks 01 and 02 lose
-    no cell for it (their worked examples run on the student's own functions)."""
+    """Every notebook that `hkrl-edu assignment make notebooks/` writes; notebooks 01-03 lose no
+    cell for it (their worked examples run on the student's own functions, and what needs the
+    package's learners is a reference-only cell)."""
     assert cli_main(["assignment", "make", str(NOTEBOOKS), "--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out
     written = sorted(tmp_path.glob("*.ipynb"))
@@ -182,7 +189,7 @@ def test_no_student_notebook_imports_a_reference_function_or_show(tmp_path, caps
             if cell.cell_type == "code":
                 assert not _reference_uses(cell.source), (path.name, i, _reference_uses(cell.source))
     notes = [ln for ln in out.splitlines() if "left out" in ln]
-    assert not [n for n in notes if "01_" in n or "02_" in n], notes
+    assert not notes and "note:" not in out and "warning:" not in out, out
 
 
 def test_make_removes_reference_imports_and_leaves_out_the_cells_that_use_them(tmp_path, capsys):
@@ -226,11 +233,14 @@ def test_make_removes_reference_imports_and_leaves_out_the_cells_that_use_them(t
 
 
 def test_the_worked_examples_run_on_the_student_s_functions():
-    """In notebooks 01 and 02 a worked example follows its equation's hidden tests and calls the
-    exercise functions, never the package (the reference notebook's solutions stand in for them)."""
+    """In notebooks 01-03 a worked example follows its equation's hidden tests and calls the
+    exercise functions, never the package (the reference notebook's solutions stand in for them);
+    a reference-only cell is empty in what students get, and is not looked at."""
     import ast
 
-    for path in REFS[1:3]:
+    assert [p.name for p in REFS[1:4]] == ["01_continuous_rl.ipynb", "02_homeokinesis.ipynb",
+                                           "03_pendulum.ipynb"]
+    for path in REFS[1:4]:
         nb = nbformat.read(path, as_version=4)
         defined: set[str] = set()
         for cell in nb.cells:
@@ -241,6 +251,9 @@ def test_the_worked_examples_run_on_the_student_s_functions():
             names = {n.name for n in tree.body if isinstance(n, ast.FunctionDef)}
             if exercise_cells(nbformat.v4.new_notebook(cells=[cell])):
                 defined |= names
+                continue
+            if hidden_code(cell.source).startswith(REFERENCE_ONLY):
+                assert not student_source(cell.source).strip(), cell.source[:80]
                 continue
             used = {n.id for n in ast.walk(tree) if isinstance(n, ast.Name)}
             graded = {eq.func.__name__ for eq in EQUATIONS.values()} | {"ngnet_basis"}
