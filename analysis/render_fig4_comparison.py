@@ -18,7 +18,6 @@ from pathlib import Path
 import numpy as np
 
 
-
 def run_data(folder: Path) -> tuple[dict, int]:
     """({"rl": (runs, trials), "hk": ...} with NaN where not reached, physics rate in Hz) of the
     Fig. 4 results folder ``folder``."""

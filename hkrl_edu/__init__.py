@@ -7,8 +7,8 @@ Modules follow the paper: :mod:`hkrl_edu.actor_critic` and :mod:`hkrl_edu.ngnet`
 :mod:`hkrl_edu.experiments` (Fig. 2 and Fig. 4).  ``docs/architecture.md`` maps every module.
 
 Importing the package registers the two tasks with gymnasium:
-``gymnasium.make("hkrl_edu/PendulumSwingUp-v0")`` and ``gymnasium.make("hkrl_edu/Hexapod-v0")``
-(or, without importing hkrl_edu first, ``gymnasium.make("hkrl_edu:hkrl_edu/Hexapod-v0")``).
+``gymnasium.make("hkrl_edu/PendulumSwingUp-v0")`` and ``gymnasium.make("hkrl_edu/Hexapod-v1")``
+(or, without importing hkrl_edu first, ``gymnasium.make("hkrl_edu:hkrl_edu/Hexapod-v1")``).
 """
 
 __version__ = "0.1.0"
@@ -16,7 +16,7 @@ __version__ = "0.1.0"
 #: The Gymnasium ids of the two tasks (docs/design.md) and the classes they make.
 GYM_ENVS = {
     "hkrl_edu/PendulumSwingUp-v0": "hkrl_edu.pendulum:PendulumSwingUp",
-    "hkrl_edu/Hexapod-v0": "hkrl_edu.hexapod:HexapodEnv",
+    "hkrl_edu/Hexapod-v1": "hkrl_edu.hexapod:HexapodEnv",
 }
 
 

@@ -125,13 +125,13 @@ class HexapodEnv(gym.Env):
 
     Time steps
     ----------
-    * **physics step** ``physics_dt = 1 / physics_hz`` (default 100 Hz, 10 ms, LpzRobots' default
-      simulation step): one ``stepSimulation``.  The knee spring-damper torques are recomputed
+    * **physics step** ``physics_dt = 1 / physics_hz`` (default 400 Hz, 2.5 ms: the step at which
+      the learners' statistics agree with a finer one; LpzRobots' default 10 ms is not converged): one ``stepSimulation``.  The knee spring-damper torques are recomputed
       and applied before *every* physics step (an explicit spring needs this; Bullet clears
       applied torques after each step).
     * **control step** ``control_dt = 1 / control_hz`` (default 50 Hz, 20 ms, the paper's
       dt = 0.02 s): one :meth:`step`.  The 12 servo targets are set once, then
-      ``substeps = physics_hz / control_hz`` physics steps run (2 at the defaults, 4 at 200 Hz;
+      ``substeps = physics_hz / control_hz`` physics steps run (8 at the defaults, 2 at 100 Hz;
       240 Hz would give 48 Hz control, since 240 / 50 is not an integer).
 
     Parameters
@@ -140,9 +140,10 @@ class HexapodEnv(gym.Env):
         ``"rgb_array"``: :meth:`render` returns an (H, W, 3) uint8 image from PyBullet's CPU
         ``ER_TINY_RENDERER``, a camera following the thorax, over a checkered floor (visual only).
     physics_hz : int
-        Physics rate, a multiple of ``control_hz`` (default 100, LpzRobots' 10 ms step: 2 substeps
-        per control step; 200 gives 4).  What
-        the rate changes: :mod:`hkrl_edu.hexapod_world`, "Physics rate".
+        Physics rate, a multiple of ``control_hz`` (default 400: 8 substeps per control step, the
+        step whose learning statistics the step-convergence check accepted; 100, LpzRobots' 10 ms
+        step, gives 2 and lets the knee damper chatter).  What the rate changes:
+        :mod:`hkrl_edu.hexapod_world`, "Physics rate".
     control_hz : int
         Control rate (default 50 Hz, dt = 0.02 s as in the paper).
     trial_duration : float
@@ -152,7 +153,7 @@ class HexapodEnv(gym.Env):
         the gait saturates the lift servos, 0.5-5 walk alike).
     position_gain : float or None
         Bullet POSITION_CONTROL ``positionGain`` kp (a per-physics-step gain).  None (default)
-        gives kp = 7.2 / physics_hz (0.072 at 100 Hz, 0.036 at 200 Hz), which keeps the servo's
+        gives kp = 7.2 / physics_hz (0.018 at 400 Hz, 0.072 at 100 Hz), which keeps the servo's
         time constant at about physics_dt / kp = 0.14 s whatever the physics rate.  A faster servo
         (kp 0.3) makes random commands thrash and "walk" at 0.1-0.3 m/s; 0.036 keeps random
         commands near 0.04 m/s (1 s windows) while the tripod gait walks at ~0.2 m/s.
@@ -216,7 +217,7 @@ class HexapodEnv(gym.Env):
     def __init__(
         self,
         render_mode: str | None = None,
-        physics_hz: int = 100,
+        physics_hz: int = 400,
         control_hz: int = 50,
         trial_duration: float = 20.0,
         servo_force: float = 2.0,

@@ -23,7 +23,10 @@ the leg's weight (check: < 0.01), 20 also lets the standing thorax sink 1.4 mm, 
 
 Physics rate
 ------------
-100 Hz against 200 Hz (the env's ``physics_hz``; docs/benchmarks_hexapod.md, "Physics step"): the
+The default is 400 Hz, the step whose learning statistics the step-convergence check accepted
+(docs/benchmarks_hexapod.md, "Physics step convergence"; docs/derivation.md): at 100 Hz the
+explicit knee damper chatters (its velocity's lag-1 correlation is negative), and 200 Hz moves the
+learners' speeds by 5-16 %.  For the coarser steps, 100 Hz against 200 Hz (the env's ``physics_hz``; docs/benchmarks_hexapod.md, "Physics step"): the
 same standing height (0.1046 vs 0.1048 m), servo time constant (t63 0.14-0.16 s) and speeds
 (tripod 0.212 vs 0.206 m/s, random commands 0.038 vs 0.038 m/s), at 0.52-0.54 of the CPU per
 trial.  What the coarser step costs: the lift servo holds a load 0.009 rad short instead of 0.005

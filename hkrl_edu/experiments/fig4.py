@@ -64,7 +64,7 @@ class HexapodConfig(RunConfig):
     checkpoint_trials: int = 5     #: trials between checkpoints
     no_restart: bool = False       #: one continuous run: the robot is never reset between trials
     # -- task --
-    physics_hz: int = 100          #: physics rate (Hz): LpzRobots' 10 ms step, 2 substeps per control step
+    physics_hz: int = 400          #: physics rate (Hz): the converged step (2.5 ms, 8 substeps per control step)
     knee_c: float = 0.02           #: knee damping (N m s/rad), the env's default; a variant's knob
     omega_max: float = 1.25 * np.pi  #: NGnet omega range [-5 pi/4, 5 pi/4] (rad/s; paper)
     # -- the learners --
@@ -74,7 +74,8 @@ class HexapodConfig(RunConfig):
         model_input="y", sensor_noise=0.05))  #: the probe's, n = m = 12
 
     #: the presets: the paper's protocol (the defaults) and the classroom's 2 runs x 50 trials of
-    #: 10 s, a hexapod's first trials only (the quickstart sets them against the full-scale runs)
+    #: 10 s, a hexapod's first trials only (the quickstart sets them against the full-scale runs),
+    #: at the default physics
     SCALES: ClassVar[dict] = {"paper": {},
                               "classroom": dict(runs=2, trials=50, trial_duration=10.0)}
 

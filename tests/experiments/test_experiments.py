@@ -513,7 +513,7 @@ def test_scales_are_named_presets_of_the_config_dataclasses(capsys):
     # the paper's scale is the dataclass defaults, which are the paper's protocol
     assert PendulumConfig.at_scale("paper") == PendulumConfig()
     assert (PendulumConfig().experiments, PendulumConfig().trials) == (50, 400)
-    assert (HexapodConfig().runs, HexapodConfig().trials, HexapodConfig().physics_hz) == (3, 4000, 100)
+    assert (HexapodConfig().runs, HexapodConfig().trials, HexapodConfig().physics_hz) == (3, 4000, 400)
     c = PendulumConfig.at_scale("classroom", seed=4)
     assert (c.experiments, c.trials, c.seed) == (10, 60, 4) and P["classroom"]["experiments"] == 10
     h = HexapodConfig.at_scale("classroom")
@@ -642,4 +642,4 @@ def test_hexapod_config_knee_c_is_the_envs_default_and_reaches_the_env():
     finally:
         env.close()
     with pytest.raises(ValueError, match="knee_c"):
-        HexapodConfig(knee_c=0.05).env()  # beyond the measured stability limit at 100 Hz
+        HexapodConfig(knee_c=0.05, physics_hz=100).env()  # beyond the measured limit at 100 Hz

@@ -148,8 +148,10 @@ def test_every_section_has_formula_show_exercise_and_check():
         used = {n.id for n in ast.walk(tree) if isinstance(n, ast.Name)}
         assert not used & PACKAGE_NAMES, (
             f"{where}: the reference solution must not call the package ({used & PACKAGE_NAMES})")
-        # the registered signature: parameter names, kinds and defaults
-        expected = [(p.name, p.default) for p in inspect.signature(func).parameters.values()]
+        # the registered signature: parameter names, kinds and defaults (but numpy's ``out=None``
+        # output buffer, a speed option of the package's learners, not part of the equation)
+        expected = [(p.name, p.default) for p in inspect.signature(func).parameters.values()
+                    if (p.name, p.default) != ("out", None)]
         args = defs[0].args
         names = [a.arg for a in args.args]
         defaults = [ast.literal_eval(d) for d in args.defaults]
@@ -333,7 +335,12 @@ def test_student_notebooks_show_formulas_but_no_reference_source(tmp_path):
     assert main(["assignment", "make", str(ROOT / "notebooks"), "--out", str(tmp_path)]) == 0
     students = sorted(tmp_path.glob("*.ipynb"))
     # the assignments: every notebook with an exercise cell
-    assert len(students) == sum('# Exercise: Eq. (' in p.read_text(encoding='utf-8') for p in NOTEBOOKS)
+    def has_exercise(path) -> bool:
+        cells = json.loads(path.read_text(encoding="utf-8"))["cells"]
+        return any(c["cell_type"] == "code" and c["source"]
+                   and EXERCISE_RE.match("".join(c["source"]).splitlines()[0]) for c in cells)
+
+    assert [p.name for p in students] == [p.name for p in NOTEBOOKS if has_exercise(p)]
     for path in students:
         for cell in json.loads(path.read_text(encoding="utf-8"))["cells"]:
             src = "".join(cell["source"])

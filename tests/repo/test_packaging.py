@@ -194,7 +194,7 @@ def test_requires_python_admits_this_interpreter_and_names_only_what_is_tested()
 # Gymnasium registration
 
 
-@pytest.mark.parametrize("env_id", ["hkrl_edu/PendulumSwingUp-v0", "hkrl_edu/Hexapod-v0"])
+@pytest.mark.parametrize("env_id", ["hkrl_edu/PendulumSwingUp-v0", "hkrl_edu/Hexapod-v1"])
 def test_gymnasium_make_gives_an_env_that_passes_check_env(env_id):
     gym = pytest.importorskip("gymnasium")
     from gymnasium.utils.env_checker import check_env

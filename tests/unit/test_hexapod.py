@@ -308,14 +308,18 @@ def test_knee_damper_is_stable_under_alternating_commands(hz):
         env.close()
 
 
-def test_default_physics_step_is_10_ms():
-    """LpzRobots' 10 ms step: 100 Hz physics, 2 substeps per 20 ms control step, 50 iterations."""
+def test_default_physics_step_is_the_converged_2_5_ms():
+    """400 Hz physics (the step the convergence check chose), 8 substeps per 20 ms control step,
+    50 solver iterations, and the servo gain 7.2 / physics_hz."""
     env = HexapodEnv()
     try:
-        assert env.physics_hz == 100 and env.physics_dt == pytest.approx(0.01)
-        assert env.substeps == 2 and env.control_dt == pytest.approx(0.02)
+        assert env.physics_hz == 400 and env.physics_dt == pytest.approx(0.0025)
+        assert env.substeps == 8 and env.control_dt == pytest.approx(0.02)
         assert env.num_solver_iterations == 50
-        assert env.position_gain == pytest.approx(0.072)
+        assert env.position_gain == pytest.approx(0.018)
+        from hkrl_edu.experiments import HexapodConfig
+
+        assert HexapodConfig().physics_hz == env.physics_hz
     finally:
         env.close()
 
