@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import argparse
 import datetime as _dt
+import inspect
 import math
 import multiprocessing as mp
 import os
@@ -987,7 +988,8 @@ def main(argv=None) -> int:
         g = mean_speed(lambda t, n: tripod_gait(t), physics_hz=hz, control_hz=ctrl)
         out(f"| {hz} Hz / {ctrl} Hz | {7.2 / hz:.3f} | {r['standing']:.1f} | {r['gait']:.1f} | "
             f"{r['random']:.1f} | {g['mean_speed']:.3f} |")
-    out("\n100 Hz is the default (LpzRobots' 10 ms step, 2 substeps per 50 Hz control step); "
+    default_hz = inspect.signature(HexapodEnv).parameters["physics_hz"].default
+    out(f"\n{default_hz} Hz is the env's default physics rate; "
         "see the physics-step study below for every check that depends on the step.\n")
 
     # 4. behaviour

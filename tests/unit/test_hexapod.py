@@ -376,11 +376,11 @@ def test_standing_with_zero_commands(hz):
 
 
 def test_standing_for_a_minute_at_100_hz():
-    """Zero commands for 60 s at the default 100 Hz: the thorax rides within 1 mm of its 200 Hz
+    """Zero commands for 60 s at 100 Hz (the coarsest step in use): the thorax rides within 1 mm of its 200 Hz
     height (0.1048 m; measured 0.1046-0.1047) and creeps less than 20 mm from 2 s to 60 s
     (measured 5.9-9.5 mm over seeds 0-2; 200 Hz 0.3-6.2 mm), far below the random-command speed
     of ~0.04 m/s."""
-    env = HexapodEnv(trial_duration=60.0)
+    env = HexapodEnv(physics_hz=100, trial_duration=60.0)
     try:
         env.reset(seed=2)
         pos = np.array([env.step(np.zeros(12))[4]["base_pos"] for _ in range(env.trial_steps)])
