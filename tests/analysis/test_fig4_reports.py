@@ -4,12 +4,11 @@ figure of learned motions shows, the tables of parameter sweeps."""
 from __future__ import annotations
 
 import importlib
-import json
-import pickle
 import sys
 
 import numpy as np
 import pytest
+from _results_support import results_folder as _folder
 from conftest import ROOT
 
 
@@ -21,23 +20,6 @@ def _analysis(name: str):
 
 
 fr = _analysis("fig4_reports")
-
-
-def _folder(path, levels, trials=4, config=None):
-    """A results folder of one-run parts (row checkpoints of one row each): run r's trials all
-    have speed levels[r], and each CSV part has one row past its checkpoint."""
-    parts = path / "parts"
-    parts.mkdir(parents=True)
-    for run, level in enumerate(levels):
-        rows = "".join(f"rl,{run},{t},{level}\n" for t in range(1, trials + 1))
-        text = "controller,experiment,trial,speed\n" + rows
-        (parts / f"rl_{run}.csv").write_text(text + "rl,0,5,99.0\n")  # a row after the checkpoint
-        ck = {"rows": {run: {"progress": trials, "trial": trials, "learner": None,
-                             "counts": None}}}
-        (parts / f"rl_{run}.ckpt").write_bytes(pickle.dumps(ck))
-    if config is not None:
-        (path / "hexapod.config.json").write_text(json.dumps(config))
-    return path
 
 
 def test_sweep_table_uses_the_first_trials_of_the_runs_that_have_them(tmp_path):

@@ -3,33 +3,15 @@ loop (hkrl_edu.experiments.trial)."""
 
 from __future__ import annotations
 
-import json
 import math
-import pickle
 
 import numpy as np
 import pytest
+from _results_support import results_folder as _folder
 
 from hkrl_edu.experiments import HexapodConfig, checkpoint_rows, hexapod_job, trial_seed
 from hkrl_edu.experiments.reports import partial_report, read_parts
 from hkrl_edu.experiments.trial import run_trial
-
-
-def _folder(path, levels, trials=4, config=None):
-    """A results folder of one-run parts (row checkpoints of one row each): run r's trials all
-    have speed levels[r], and each CSV part has one row past its checkpoint."""
-    parts = path / "parts"
-    parts.mkdir(parents=True)
-    for run, level in enumerate(levels):
-        rows = "".join(f"rl,{run},{t},{level}\n" for t in range(1, trials + 1))
-        text = "controller,experiment,trial,speed\n" + rows
-        (parts / f"rl_{run}.csv").write_text(text + "rl,0,5,99.0\n")  # a row after the checkpoint
-        ck = {"rows": {run: {"progress": trials, "trial": trials, "learner": None,
-                             "counts": None}}}
-        (parts / f"rl_{run}.ckpt").write_bytes(pickle.dumps(ck))
-    if config is not None:
-        (path / "hexapod.config.json").write_text(json.dumps(config))
-    return path
 
 
 def test_partial_report_reads_rows_to_the_checkpoint_and_gives_t_intervals(tmp_path):
