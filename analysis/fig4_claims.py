@@ -20,7 +20,6 @@ its runs above the best RL run):
 from __future__ import annotations
 
 import argparse
-import csv
 import json
 from pathlib import Path
 
@@ -28,6 +27,7 @@ import numpy as np
 from _docblock import replace_block
 
 from hkrl_edu.experiments import load_csv
+from hkrl_edu.experiments.reports import read_parts
 from hkrl_edu.experiments.stats import fig4_claim
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -87,18 +87,13 @@ TESTS = {"ordering at the end": "B: Mann-Whitney hk > rl, trials 3801-4000",
 
 
 def _progress(folder: Path) -> str:
-    """What a run that has not finished shows: how far every run has got (the most advanced
-    part of each run: a run may be in parts of two batchings)."""
+    """What a run that has not finished shows: the trials every run has at the last checkpoint
+    (:func:`~hkrl_edu.experiments.reports.read_parts`, the numbers a ``--resume`` keeps)."""
     cfg_path = folder / "hexapod.config.json"
     if not cfg_path.exists():
         return "not started"
     cfg = json.loads(cfg_path.read_text())
-    done: dict = {}
-    for f in (folder / "parts").glob("*.csv"):
-        with open(f, newline="") as fh:
-            for row in csv.DictReader(fh):
-                key = (row["controller"], int(row["run"]))
-                done[key] = max(done.get(key, 0), int(row["trial"]))
+    _, _, done = read_parts(folder)
     least = min(done.values()) if len(done) == 2 * cfg["runs"] else 0
     return f"running: every run has at least {least} of {cfg['trials']} trials"
 

@@ -406,26 +406,21 @@ def _check_writable_file(option: str, path: Path) -> None:
     file, or a folder without write permission."""
     if path.is_dir():
         raise ValueError(f"{option} {path} is a folder; give a file name such as {path / 'out.gif'}")
-    parent = path.parent if str(path.parent) else Path(".")
-    for p in [parent, *parent.parents]:
-        if p.exists():
-            if not p.is_dir():
-                raise ValueError(f"{option} {path}: {p} is a file, not a folder")
-            if not os.access(p, os.W_OK):
-                raise ValueError(f"{option} {path}: the folder {p} is not writable")
-            break
+    _check_writable_folder(option, path.parent if str(path.parent) else Path("."), shown=path)
     if path.exists() and not os.access(path, os.W_OK):
         raise ValueError(f"{option} {path} exists and is not writable")
 
 
-def _check_writable_folder(option: str, path: Path) -> None:
-    """Refuse an output folder under a file, or whose nearest existing folder is not writable."""
+def _check_writable_folder(option: str, path: Path, shown: Path | None = None) -> None:
+    """Refuse an output folder under a file, or whose nearest existing folder is not writable;
+    the message names ``shown`` (by default ``path``: a file's check passes its own name)."""
+    shown = path if shown is None else shown
     for p in [path, *path.parents]:
         if p.exists():
             if not p.is_dir():
-                raise ValueError(f"{option} {path}: {p} is a file, not a folder")
+                raise ValueError(f"{option} {shown}: {p} is a file, not a folder")
             if not os.access(p, os.W_OK):
-                raise ValueError(f"{option} {path}: the folder {p} is not writable")
+                raise ValueError(f"{option} {shown}: the folder {p} is not writable")
             return
 
 
