@@ -1,0 +1,240 @@
+"""How low can a numpy learner step go?  Fig. 2's ratio for three implementations of the rl step.
+
+    python benchmarks/bench_fig2_floor.py [--steps 2000] [--repeats 3]
+
+The goal for Fig. 2 is a loop at most 2.0x the integration-only loop over the same steps
+(``bench_learners.py --fig2-ratio``).  This script asks whether any numpy code can meet it, by
+running the same Fig. 2 loop (B = 50 pendulums, ``PendulumSwingUpBatch``) with three learners:
+
+``package``
+    :class:`hkrl_edu.agents.Learner` (rl), as Fig. 2 runs it.
+``lean``
+    The same arithmetic written as one flat function: no equation functions, no validation beyond
+    one finiteness check, no masks, no trial boundaries.  Over the steps before the first trial
+    ends it gives the package's commands and weights bit for bit (checked, and printed); after
+    that it goes on without resets, which costs the same.  This is the floor of any code that
+    keeps the package's numbers (and so the hexapod's, which share every line of it).
+``ideal``
+    Bits free: fused and unsafe.  The 1-D factors without the max shift, a rounding wrap, the
+    critic and actor weights stacked into one array (one matrix product for V and A, one update),
+    pre-drawn noise, no checks at all.  This is a floor for numpy code at all; it is not a
+    candidate for the package (an underflow gives 0/0, a bad input goes unnoticed).
+
+``ideal+hk`` is ``ideal`` with the package's homeokinetic controller as its probe instead of the
+noise: the hk learner's step contains the whole actor-critic step plus the controller's, so its
+floor lies above rl's.
+
+Each learner's loop and the integration-only loop (a fresh env replaying its commands) run side by
+side, best of ``--repeats``, in the CPU time of this process.  Numbers are written to
+docs/benchmarks.md by hand, with the load.
+"""
+
+from __future__ import annotations
+
+import argparse
+import copy
+import os
+import time
+
+import numpy as np
+
+from hkrl_edu.experiments import PendulumConfig
+from hkrl_edu.noise import TAU_N, coloured_noise_step
+from hkrl_edu.pendulum_batch import PendulumSwingUpBatch
+
+TWO_PI = 2.0 * np.pi
+B = 50
+
+
+class Lean:
+    """The package's rl step (Learner.step with every row learning), the same operations inlined."""
+
+    def __init__(self, learner):
+        ac = learner.ac
+        self.p = p = ac.params
+        self.c, self.w = ac.grid._stacked  # centres (2, 15), widths (2, 1)
+        self.w_V, self.w_A = ac.w_V.copy(), ac.w_A.copy()
+        self.b_prev, self.V_prev, self.n_prev = ac.b_prev.copy(), ac.V_prev.copy(), ac.p_prev.copy()
+        self.valid = bool(ac.valid.all())
+        self.n = learner.noise.value.copy()
+        self.streams = copy.deepcopy(learner.streams)
+        self.tau_n = learner.noise.tau_n
+        self.gain = 1.0 - p.dt / p.tau
+        self.cC, self.cA = p.eta_C * p.dt, p.eta_A * p.dt
+        self.dw = np.empty_like(self.w_V)
+
+    def step(self, obs, r):
+        p = self.p
+        if not (np.isfinite(obs).all() and np.isfinite(r).all()):
+            raise ValueError("obs and r must be finite")
+        # Eq. (2): 1-D factors with the shifted exponents, wrapped angle differences
+        diff = obs[..., None] - self.c
+        m = np.fmod(diff[:, 0, :] + np.pi, TWO_PI)
+        diff[:, 0, :] = np.where(m < 0.0, m + TWO_PI, m) - np.pi
+        q = diff / self.w
+        sq = q * q
+        a = np.exp(np.minimum.reduce(np.ascontiguousarray(np.moveaxis(sq, -1, 0)), axis=0)[..., None]
+                   - sq)
+        f = a / a.sum(axis=-1, keepdims=True)
+        b = np.einsum("...i,...j->...ij", f[:, 0], f[:, 1]).reshape(len(obs), -1)
+        V = np.einsum("...k,...k->...", self.w_V, b)
+        if self.valid:
+            # Eq. (11), (12), (3)
+            delta = r + (self.gain * V - self.V_prev) / p.dt
+            self.w_V += np.multiply(self.cC * delta[:, None], self.b_prev, out=self.dw)
+            self.w_A += np.multiply(self.cA * (delta * self.n_prev)[:, None], self.b_prev, out=self.dw)
+        self.n = coloured_noise_step(self.n, self.streams.draw()[:, 0], p.dt, self.tau_n)
+        A = np.einsum("...k,...k->...", self.w_A, b)
+        sigma = p.sigma0 * np.minimum(np.maximum((p.V1 - V) / (p.V1 - p.V0), 0.0), 1.0)
+        u = p.u_max * ((2.0 / np.pi) * np.arctan(0.5 * np.pi * (A + sigma * self.n)))
+        self.b_prev, self.V_prev, self.n_prev, self.valid = b, V, self.n, True
+        return u
+
+
+class Ideal:
+    """A fused, unchecked rl step with free bits (see the module's docstring); ``hk``: the
+    package's homeokinetic controller as the probe instead of the coloured noise."""
+
+    def __init__(self, learner, hk=None, steps=2000):
+        p = self.p = learner.ac.params
+        c, w = learner.ac.grid._stacked
+        self.c, self.iw = c, 1.0 / w
+        K = learner.ac.grid.size
+        self.W = np.zeros((B, 2, K))  # critic and actor weights, stacked
+        self.b_prev, self.V_prev, self.n_prev = np.zeros((B, K)), np.zeros(B), np.zeros(B)
+        self.first = True
+        self.hk, self.sensors = hk, learner.sensors
+        self.N = np.random.default_rng(0).standard_normal((steps + 1, B))
+        self.k = 0
+        self.n = np.zeros(B)
+        a = np.exp(-p.dt / TAU_N)
+        self.a, self.bn = a, np.sqrt(1.0 - a * a)
+        self.g, self.idt = (1.0 - p.dt / p.tau) / p.dt, 1.0 / p.dt
+        self.coef = np.empty((B, 2))
+        self.cC, self.cA = p.eta_C * p.dt, p.eta_A * p.dt
+        self.u = np.zeros(B)
+
+    def step(self, obs, r):
+        p = self.p
+        q = obs[..., None] - self.c
+        q[:, 0] -= TWO_PI * np.rint(q[:, 0] * (1.0 / TWO_PI))
+        q *= self.iw
+        a = np.exp(-(q * q))
+        a /= a.sum(-1, keepdims=True)
+        b = np.einsum("bi,bj->bij", a[:, 0], a[:, 1]).reshape(len(obs), -1)
+        VA = (self.W @ b[:, :, None])[..., 0]
+        V, A = VA[:, 0], VA[:, 1]
+        if not self.first:
+            delta = r + self.g * V - self.idt * self.V_prev
+            self.coef[:, 0] = self.cC * delta
+            self.coef[:, 1] = self.cA * delta * self.n_prev
+            self.W += self.coef[:, :, None] * self.b_prev[:, None, :]
+        if self.hk is None:
+            self.n = self.a * self.n + self.bn * self.N[self.k]
+            self.k += 1
+        else:
+            self.n = self.hk.step(self.sensors.hk_input(obs), u_prev=self.u[:, None])[:, 0]
+        sigma = np.clip((p.V1 - V) * (p.sigma0 / (p.V1 - p.V0)), 0.0, p.sigma0)
+        self.u = (2.0 / np.pi) * np.arctan((0.5 * np.pi) * (A + sigma * self.n))
+        self.b_prev, self.V_prev, self.n_prev, self.first = b, V, self.n, False
+        return self.u
+
+
+def _start(controller):
+    cfg = PendulumConfig()
+    env = PendulumSwingUpBatch(B, cfg.params())
+    learner = cfg.learner(controller, B)
+    rngs = [np.random.default_rng(i) for i in range(B)]
+    learner.start_trial()
+    u = learner.step(env.reset(rngs), np.zeros(B), learn=False, learn_probe=False)
+    return cfg, env, learner, rngs, u
+
+
+def _stepper(kind, env, learner, rngs, steps):
+    """``act(obs, r, done, info) -> u``: the learner of ``kind`` after one env step, with the
+    done rows reset (the package's learner also starts their trials)."""
+    if kind == "package":
+        def act(obs, r, done, info):
+            return learner.step(obs, r, learn_probe=~info["penalised"], new_trial=done,
+                                obs_new=env.reset(rngs, rows=done) if done.any() else None)
+        return act
+    lrn = (Lean(learner) if kind == "lean" else
+           Ideal(learner, learner.hk if kind == "ideal+hk" else None, steps))
+
+    def act(obs, r, done, info):
+        if done.any():
+            env.reset(rngs, rows=done)
+        return lrn.step(obs, r)
+    return act
+
+
+def measure(kind: str, steps: int, repeats: int) -> dict:
+    """Best CPU time per control step (us) of the loop with ``kind``'s learner and of the
+    integration-only loop replaying its commands; with ``kind="lean"`` also whether it matched
+    the package bit for bit up to the first trial end."""
+    best_full = best_env = np.inf
+    bitwise = None
+    for _ in range(repeats):
+        cfg, env, learner, rngs, u = _start("hk" if kind == "ideal+hk" else "rl")
+        act = _stepper(kind, env, learner, rngs, steps)
+        commands = []
+        c0 = time.process_time()
+        for _ in range(steps):
+            commands.append(u)
+            obs, r, done, info = env.step(u)
+            u = act(obs, r, done, info)
+        best_full = min(best_full, time.process_time() - c0)
+        env2 = PendulumSwingUpBatch(B, cfg.params())
+        rngs2 = [np.random.default_rng(i) for i in range(B)]
+        env2.reset(rngs2)
+        c0 = time.process_time()
+        for u_ in commands:
+            _, _, done, _ = env2.step(u_)
+            if done.any():
+                env2.reset(rngs2, rows=done)
+        best_env = min(best_env, time.process_time() - c0)
+    if kind == "lean":
+        bitwise = _lean_matches()
+    return {"full": best_full / steps * 1e6, "env": best_env / steps * 1e6,
+            "ratio": best_full / best_env, "bitwise": bitwise}
+
+
+def _lean_matches() -> tuple[bool, int]:
+    """Lean against the package, step by step, until the first trial ends: (all equal, steps)."""
+    _, env, learner, rngs, u = _start("rl")
+    lean = Lean(learner)
+    same, n = True, 0
+    while True:
+        obs, r, done, info = env.step(u)
+        if done.any():
+            return same, n
+        u = learner.step(obs, r, learn_probe=~info["penalised"], new_trial=done)
+        same &= bool(np.array_equal(u, lean.step(obs, r)) and np.array_equal(learner.ac.w_A, lean.w_A)
+                     and np.array_equal(learner.ac.w_V, lean.w_V))
+        n += 1
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--steps", type=int, default=2000, help="control steps per loop")
+    ap.add_argument("--repeats", type=int, default=3, help="repeats (best kept)")
+    args = ap.parse_args(argv)
+    load0 = os.getloadavg()
+    print("| learner | loop, CPU (us per step) | integration-only loop, CPU (us) | ratio |")
+    print("|---|---|---|---|")
+    notes = []
+    for kind in ("package", "lean", "ideal", "ideal+hk"):
+        m = measure(kind, args.steps, args.repeats)
+        print(f"| {kind} | {m['full']:.0f} | {m['env']:.0f} | {m['ratio']:.2f}x |", flush=True)
+        if m["bitwise"] is not None:
+            notes.append(f"lean against the package: bitwise {m['bitwise'][0]} over the "
+                         f"{m['bitwise'][1]} steps before the first trial end")
+    print()
+    print("; ".join(notes))
+    print(f"B = {B}, {args.steps} steps, best of {args.repeats}; load average "
+          f"{'/'.join(f'{v:.2f}' for v in load0)} before, "
+          f"{'/'.join(f'{v:.2f}' for v in os.getloadavg())} after, {os.cpu_count()} CPUs")
+
+
+if __name__ == "__main__":
+    main()
