@@ -1,18 +1,21 @@
 """Which short protocol orders rl and hk as the full Fig. 4 run does, and how often.
 
     # 1. collect: many independent short runs per controller (seed 1: not the decisive run's)
-    hkrl-edu hexapod --runs 40 --trials 300 --set trial_duration=10 --set seed=1 \\
-        --set batch_size=10 --workers 2 --out results/sweeps/classroom_L10
+    hkrl-edu hexapod --runs 40 --trials 200 --set trial_duration=10 --set seed=1 \\
+        --set physics_hz=400 --set batch_size=10 --workers 2 --out results/sweeps/classroom_L10_400hz
     # 2. judge every (runs, trials) protocol inside it against the full run's ordering
-    python benchmarks/classroom_study.py results/sweeps/classroom_L10 --full results/fig4
+    python benchmarks/classroom_study.py results/sweeps/classroom_L10_400hz --full results/fig4
 
 A protocol of R runs x T trials of length L is one seed's group of R consecutive runs, cut to
 their first T trials (a shorter run is a prefix of a longer one, trial for trial), so one
 collection of N runs x T_max trials at trial length L judges every R <= N and T <= T_max at that
 L. The full run's ordering is the sign of hk - rl over trials 3801-4000 in its summary (``--full``
 a results folder, or ``--full hk`` / ``--full rl``). Each protocol's agreement is the fraction of
-its N // R seeds that order the controllers the same way, with a Wilson 95 % interval; its cost is
-the CPU time of the quickstart's hexapod part, from the per-trial costs in docs/benchmarks.md.
+its N // R seeds that order the controllers the same way, with a Wilson 95 % interval.  Its cost
+is the wall time on 2 cores, one controller per core (the hk job is the longer), from the
+measured CPU time per run and control step at the collection's physics rate (``CPU_PER_STEP``).
+A protocol *qualifies* when it agrees in at least 80 % of its seeds, its Wilson lower bound is at
+least 0.6, and it takes at most 10 minutes; the cheapest one that qualifies is named at the end.
 """
 
 from __future__ import annotations
@@ -26,9 +29,21 @@ import numpy as np
 from hkrl_edu.experiments.reports import read_parts, run_arrays
 from hkrl_edu.experiments.stats import protocol_agreement
 
-#: CPU seconds per simulated second, per run, with R = 5 runs in a batch (docs/benchmarks.md:
-#: 379 us (rl) and 492 us (hk) per 20 ms control step).
-CPU_PER_SIM_SECOND = {"rl": 0.379e-3 / 0.02, "hk": 0.492e-3 / 0.02}
+#: CPU seconds per run and 20 ms control step (env + learner), R = 10 runs in a batch, by physics
+#: rate; measured on idle cores on 2026-12-18 (docs/benchmarks_learners.md, third session).  A
+#: classroom's R = 1-3 runs share less of the learner's cost, so these read a little low for it.
+CPU_PER_STEP = {100: {"rl": 549e-6, "hk": 660e-6}, 400: {"rl": 1543e-6, "hk": 1922e-6}}
+#: The protocol's targets (docs/results.md, the plan's section 4).
+MIN_AGREEMENT, MIN_WILSON_LOWER, MAX_MINUTES = 0.8, 0.6, 10.0
+
+
+def protocol_minutes(runs: int, trials: int, trial_duration: float, physics_hz: int) -> float:
+    """Wall minutes of R runs x T trials of L seconds per controller, one controller per core."""
+    if physics_hz not in CPU_PER_STEP:
+        raise ValueError(f"physics_hz must be one of {sorted(CPU_PER_STEP)} (the measured rates), "
+                         f"got {physics_hz!r}")
+    steps = runs * trials * trial_duration * 50  # 50 Hz control
+    return max(steps * c for c in CPU_PER_STEP[physics_hz].values()) / 60
 
 
 def full_ordering(arg: str) -> int:
@@ -53,8 +68,9 @@ def main(argv=None):
     full = full_ordering(args.full)
     print(f"full run: hk {'above' if full > 0 else 'below'} rl; collection: "
           f"{ {c: a.shape for c, a in data.items()} } runs x trials of {cfg['trial_duration']:g} s")
-    print("| runs | trials | seeds | agree | fraction (95 % interval) | CPU per protocol (min) |")
-    print("|---|---|---|---|---|---|")
+    print("| runs | trials | seeds | agree | fraction (95 % interval) | wall on 2 cores (min) | qualifies |")
+    print("|---|---|---|---|---|---|---|")
+    best = None
     for R in args.runs:
         for T in args.trials:
             # a collection still running: only the runs that have finished T trials
@@ -62,9 +78,17 @@ def main(argv=None):
             if min(len(a) for a in done.values()) < R or T > min(a.shape[1] for a in done.values()):
                 continue
             a = protocol_agreement(done, R, T, min(args.window, T), full)
-            cpu = R * T * cfg["trial_duration"] * sum(CPU_PER_SIM_SECOND.values()) / 60
+            minutes = protocol_minutes(R, T, cfg["trial_duration"], cfg["physics_hz"])
+            ok = (a["fraction"] >= MIN_AGREEMENT and a["ci95"][0] >= MIN_WILSON_LOWER
+                  and minutes <= MAX_MINUTES)
+            if ok and (best is None or minutes < best[0]):
+                best = (minutes, R, T)
             print(f"| {R} | {T} | {a['seeds']} | {a['agree']} | {a['fraction']:.2f} "
-                  f"({a['ci95'][0]:.2f}-{a['ci95'][1]:.2f}) | {cpu:.1f} |")
+                  f"({a['ci95'][0]:.2f}-{a['ci95'][1]:.2f}) | {minutes:.1f} | {'yes' if ok else 'no'} |")
+    L = cfg["trial_duration"]
+    print()
+    print(f"cheapest qualifying protocol at L = {L:g} s: " +
+          (f"{best[1]} runs x {best[2]} trials ({best[0]:.1f} min)" if best else "none"))
 
 
 if __name__ == "__main__":
