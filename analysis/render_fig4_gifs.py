@@ -1,4 +1,4 @@
-"""The GIFs of a finished Fig. 4 run: the best, median and worst hk run and the median rl run.
+"""The GIFs of a finished Fig. 4 run: the best, median and worst run of each controller.
 
     python analysis/render_fig4_gifs.py results/fig4 --prefix docs/figures/fig4
 
@@ -20,7 +20,7 @@ from fig4_reports import showcase_runs
 from hkrl_edu.experiments.reports import run_checkpoint
 from hkrl_edu.experiments.video import hexapod_video
 
-SHOWN = {"hk": ("best", "median", "worst"), "rl": ("median",)}
+SHOWN = {"hk": ("best", "median", "worst"), "rl": ("best", "median", "worst")}
 
 
 def main(argv=None):
