@@ -5,7 +5,9 @@
 Each full-scale run of 10 x 4000 trials (``RUNS``: the 100 Hz run, and the run at the converged
 step in ``results/fig4``) is judged by :func:`hkrl_edu.experiments.stats.fig4_claim`, the second
 pre-registered plan (docs/results.md, "Fig. 4, the whole claim"). A run still going gets "running"
-and how far it has got: the plan judges a run only once every run has all its trials.
+and how far it has got: the plan judges a run only once every run has all its trials.  The one
+exception is the classroom window (trials 201-400, reported, not decisive): once every run has
+passed trial 400 its numbers are final, the same as the finished run's, and they are shown.
 ``--update-doc`` replaces the block between the ``fig4-claims: begin`` / ``end`` markers.
 
 How a claim is read (the paper's words: ahead "throughout", about 2-2.5 times as fast at the end,
@@ -27,7 +29,7 @@ import numpy as np
 from _docblock import replace_block
 
 from hkrl_edu.experiments import load_csv
-from hkrl_edu.experiments.reports import read_parts
+from hkrl_edu.experiments.reports import read_parts, run_arrays
 from hkrl_edu.experiments.stats import fig4_claim
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -68,14 +70,18 @@ def cells(r: dict) -> dict:
     k, n = B["hk_above_best_rl"], r["n_hk"]
     above = (f"{k} of {n}: **{'holds' if k == n else 'in part' if k else 'fails'}** (the best rl "
              f"run, run {best}, at {B['per_run']['rl'][best]:.3f} m/s)")
-    ahead = "hk" if room["mean"]["hk"] > room["mean"]["rl"] else "rl"
-    lo2, hi2 = room["ratio_of_means"]["ci95"]
-    classroom = (f"{ahead} ahead: U = {room['mann_whitney']['U']:.0f}, ratio "
-                 f"{room['ratio_of_means']['ratio']:.2f} ({lo2:.2f}-{hi2:.2f})")
     return {"ordering at the end": end, "ahead throughout": throughout,
             "about 2-2.5 times as fast": f"{ratio:.2f} ({lo:.2f}-{hi:.2f}): {verdict}",
-            "above RL's best run": above, "the classroom window": classroom,
+            "above RL's best run": above, "the classroom window": _classroom(room),
             "**reading** (second plan)": f"**{r['reading']}**"}
+
+
+def _classroom(room: dict) -> str:
+    """The classroom window's cell, from :func:`fig4_claim`'s ``windows["classroom"]``."""
+    ahead = "hk" if room["mean"]["hk"] > room["mean"]["rl"] else "rl"
+    lo, hi = room["ratio_of_means"]["ci95"]
+    return (f"{ahead} ahead: U = {room['mann_whitney']['U']:.0f}, ratio "
+            f"{room['ratio_of_means']['ratio']:.2f} ({lo:.2f}-{hi:.2f})")
 
 
 TESTS = {"ordering at the end": "B: Mann-Whitney hk > rl, trials 3801-4000",
@@ -86,16 +92,22 @@ TESTS = {"ordering at the end": "B: Mann-Whitney hk > rl, trials 3801-4000",
          "**reading** (second plan)": "Holm over A and B"}
 
 
-def _progress(folder: Path) -> str:
-    """What a run that has not finished shows: the trials every run has at the last checkpoint
-    (:func:`~hkrl_edu.experiments.reports.read_parts`, the numbers a ``--resume`` keeps)."""
+def _running(folder: Path) -> dict:
+    """The cells of a run that has not finished: the trials every run has at the last checkpoint
+    (:func:`~hkrl_edu.experiments.reports.read_parts`, the numbers a ``--resume`` keeps), and the
+    classroom window's numbers once every run has passed trial 400."""
     cfg_path = folder / "hexapod.config.json"
     if not cfg_path.exists():
-        return "not started"
+        return dict.fromkeys(TESTS, "not started")
     cfg = json.loads(cfg_path.read_text())
-    _, _, done = read_parts(folder)
+    data, _, done = read_parts(folder)
     least = min(done.values()) if len(done) == 2 * cfg["runs"] else 0
-    return f"running: every run has at least {least} of {cfg['trials']} trials"
+    col = dict.fromkeys(TESTS, f"running: every run has at least {least} of {cfg['trials']} trials")
+    if least >= 400:
+        first = {c: a[:, :400] for c, a in run_arrays(data).items()}
+        col["the classroom window"] = (_classroom(fig4_claim(first)["windows"]["classroom"])
+                                       + " (complete: every run is past trial 400)")
+    return col
 
 
 def table() -> list[str]:
@@ -104,12 +116,11 @@ def table() -> list[str]:
         if (folder / "hexapod.csv").exists():
             columns.append(cells(fig4_claim(load_csv(folder / "hexapod.csv"))))
         else:
-            columns.append(_progress(folder))
+            columns.append(_running(folder))
     lines = ["| claim (paper) | test | " + " | ".join(t for t, _ in RUNS) + " |",
              "|---|---|" + "---|" * len(RUNS)]
     for claim, test in TESTS.items():
-        row = [col[claim] if isinstance(col, dict) else col for col in columns]
-        lines.append(f"| {claim} | {test} | " + " | ".join(row) + " |")
+        lines.append(f"| {claim} | {test} | " + " | ".join(col[claim] for col in columns) + " |")
     return lines
 
 

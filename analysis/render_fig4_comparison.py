@@ -4,9 +4,9 @@ interquartile range per 200-trial block), as far as each run has got::
     python analysis/render_fig4_comparison.py results/variants/hexapod/10runs_100hz results/fig4 \
         --out docs/figures/fig4_side_by_side.png
 
-A finished run is read from its ``hexapod.csv``; a run still going from the rows of its
-``parts/*.csv`` (every row there is final: a resumed run recomputes the rows past its last
-checkpoint to the same bits), padded with NaN up to the trials its configuration asks for.
+A finished run is read from its ``hexapod.csv``; a run still going from its checkpoints, up to
+each job's last one (``reports.read_parts``, as the claim table and the package data count it),
+padded with NaN up to the trials its configuration asks for.
 """
 
 from __future__ import annotations
@@ -17,26 +17,29 @@ from pathlib import Path
 
 import numpy as np
 
+from hkrl_edu.experiments import load_csv
+from hkrl_edu.experiments.reports import read_parts, run_arrays
+
 
 def run_data(folder: Path) -> tuple[dict, int]:
     """({"rl": (runs, trials), "hk": ...} with NaN where not reached, physics rate in Hz) of the
     Fig. 4 results folder ``folder``."""
     cfg = json.loads((folder / "hexapod.config.json").read_text())
     runs, trials = cfg["runs"], cfg["trials"]
-    hz = cfg.get("physics_hz")
-    data = {c: np.full((runs, trials), np.nan) for c in ("rl", "hk")}
-    sources = [folder / "hexapod.csv"] if (folder / "hexapod.csv").exists() else sorted(
-        (folder / "parts").glob("*.csv"))
-    if not sources:
-        raise SystemExit(f"{folder}: neither hexapod.csv nor parts/*.csv")
-    for path in sources:
-        with open(path, encoding="utf-8") as fh:
-            for line in list(fh)[1:]:
-                if line.strip():
-                    c, r, t, v = line.strip().split(",")
-                    if int(t) <= trials:
-                        data[c][int(r), int(t) - 1] = float(v)
-    return data, hz
+    if (folder / "hexapod.csv").exists():
+        arrays = load_csv(folder / "hexapod.csv")
+    elif list((folder / "parts").glob("*.ckpt")):
+        arrays = run_arrays(read_parts(folder)[0])
+    else:
+        raise SystemExit(f"{folder}: neither hexapod.csv nor parts/*.ckpt")
+    data = {}
+    for c in ("rl", "hk"):
+        data[c] = np.full((runs, trials), np.nan)
+        a = arrays.get(c)
+        if a is not None:
+            T = min(a.shape[1], trials)
+            data[c][:len(a), :T] = a[:, :T]
+    return data, cfg.get("physics_hz")
 
 
 def main(argv=None) -> int:

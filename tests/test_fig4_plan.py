@@ -249,3 +249,37 @@ def test_claim_table_in_results_md_is_what_the_runs_give_and_reads_each_claim():
     assert "below 2" in cells["about 2-2.5 times as fast"]
     assert cells["above RL's best run"].startswith("0 of 10: **fails**")
     assert "not ahead in the last" in cells["ahead throughout"]
+
+
+def test_claim_table_shows_a_running_runs_classroom_window_once_every_run_is_past_400(tmp_path):
+    """A running run: "running" with the least trials of any run; the classroom window (201-400)
+    appears once every run has passed trial 400, with the numbers the finished run will have."""
+    from _results_support import results_folder
+
+    fc = _analysis("fig4_claims")
+    cfg = {"runs": 3, "trials": 4000}
+    rl, hk = [0.030, 0.031, 0.032], [0.040, 0.041, 0.042]
+
+    def column(folder):
+        fc.RUNS = (("run", folder),)
+        return {line.split(" | ")[0][2:]: line.split(" | ")[2].removesuffix(" |") for line in fc.table()[2:]}
+
+    short = tmp_path / "short"
+    results_folder(short, rl, trials=450, config=cfg)
+    results_folder(short, hk, trials=399, config=cfg, controller="hk")
+    col = column(short)
+    assert col["the classroom window"] == "running: every run has at least 399 of 4000 trials"
+    past = tmp_path / "past"
+    results_folder(past, rl, trials=450, config=cfg)
+    results_folder(past, hk, trials=401, config=cfg, controller="hk")
+    col = column(past)
+    assert col["ordering at the end"] == "running: every run has at least 401 of 4000 trials"
+    room = fig4_claim({"rl": np.repeat(np.array(rl)[:, None], 400, 1),
+                       "hk": np.repeat(np.array(hk)[:, None], 400, 1)})["windows"]["classroom"]
+    assert room["mann_whitney"]["U"] == 9
+    assert col["the classroom window"].startswith(
+        f"hk ahead: U = 9, ratio {room['ratio_of_means']['ratio']:.2f}")
+    assert "complete" in col["the classroom window"]
+    results_folder(tmp_path / "flip", hk, trials=400, config=cfg)  # rl faster: the other way
+    results_folder(tmp_path / "flip", rl, trials=400, config=cfg, controller="hk")
+    assert column(tmp_path / "flip")["the classroom window"].startswith("rl ahead: U = 0")

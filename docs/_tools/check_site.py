@@ -51,7 +51,7 @@ PAGES = (
     ("index", "index.html", None),
     ("notebook_02_homeokinesis", "notebooks/02_homeokinesis.html", None),
     ("equation_map", "equation_map.html", None),
-    ("results_fig4", "results.html", "img[src$='/fig4_10runs_100hz.png']"),
+    ("results_fig4", "results.html", "img[src$='/fig4_side_by_side.png']"),
 )
 LOAD_TIMEOUT = 120  # s per page, images (the GIFs are a few MB each) and MathJax included
 
