@@ -21,12 +21,11 @@ its runs above the best RL run):
 
 from __future__ import annotations
 
-import argparse
 import json
 from pathlib import Path
 
 import numpy as np
-from _docblock import replace_block
+from _docblock import block_main
 
 from hkrl_edu.experiments import load_csv
 from hkrl_edu.experiments.reports import read_parts, run_arrays
@@ -125,14 +124,7 @@ def table() -> list[str]:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--update-doc", type=Path, default=None)
-    args = ap.parse_args(argv)
-    text = "\n".join(table())
-    print(text)
-    if args.update_doc is not None:
-        replace_block(args.update_doc, "fig4-claims", text)
-    return 0
+    return block_main(argv, __doc__.splitlines()[0], "fig4-claims", table)
 
 
 if __name__ == "__main__":

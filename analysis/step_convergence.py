@@ -14,12 +14,11 @@ means within 10 % of the 400 Hz mean. Prints a markdown block and the decision;
 
 from __future__ import annotations
 
-import argparse
 import csv
 from pathlib import Path
 
 import numpy as np
-from _docblock import replace_block
+from _docblock import block_main
 
 from hkrl_edu.experiments.stats import step_converged
 
@@ -85,15 +84,7 @@ def report() -> tuple[list[str], str | None]:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--update-doc", type=Path, default=None)
-    args = ap.parse_args(argv)
-    lines, _ = report()
-    text = "\n".join(lines)
-    print(text)
-    if args.update_doc is not None:
-        replace_block(args.update_doc, "step-convergence", text)
-    return 0
+    return block_main(argv, __doc__.splitlines()[0], "step-convergence", lambda: report()[0])
 
 
 if __name__ == "__main__":
