@@ -183,3 +183,15 @@ def test_architecture_md_names_the_size_exceptions():
     size = text.split("## Size", 1)[1]
     for rel in list(MODULE_EXCEPTIONS) + list(NOT_MEASURED):
         assert f"`{rel.removeprefix('hkrl_edu/')}`" in size, rel
+
+
+# ------------------------------------------------------------------------------------------------
+# Speed in benchmarks/, studies of results in analysis/
+
+def test_benchmarks_hold_only_bench_scripts_and_analysis_the_studies():
+    """benchmarks/ measures speed (``bench_*.py``, their numbers written to docs/); the reports,
+    studies and renderings of results folders live in analysis/."""
+    bench = sorted(p.name for p in (ROOT / "benchmarks").glob("*.py"))
+    assert bench and all(n.startswith("bench_") for n in bench), bench
+    studies = sorted(p.name for p in (ROOT / "analysis").glob("*.py"))
+    assert not [n for n in studies if n.startswith("bench_")], studies

@@ -4,7 +4,7 @@
     hkrl-edu hexapod --runs 40 --trials 200 --set trial_duration=10 --set seed=1 \\
         --set physics_hz=400 --set batch_size=10 --workers 2 --out results/sweeps/classroom_L10_400hz
     # 2. judge every (runs, trials) protocol inside it against the full run's ordering
-    python benchmarks/classroom_study.py results/sweeps/classroom_L10_400hz --full results/fig4
+    python analysis/classroom_study.py results/sweeps/classroom_L10_400hz --full results/fig4
 
 A protocol of R runs x T trials of length L is one seed's group of R consecutive runs, cut to
 their first T trials (a shorter run is a prefix of a longer one, trial for trial), so one
