@@ -22,7 +22,10 @@ running the same Fig. 2 loop (B = 50 pendulums, ``PendulumSwingUpBatch``) with t
 
 ``ideal+hk`` is ``ideal`` with the package's homeokinetic controller as its probe instead of the
 noise: the hk learner's step contains the whole actor-critic step plus the controller's, so its
-floor lies above rl's.
+floor lies above rl's.  ``ideal+ideal hk`` replaces that controller too, by the pendulum's robust
+homeokinetic step (one motor, two sensors: every matrix product written out as sums of columns,
+the clips and the regularised g' of the robust mode kept, no checks, no trial boundaries): the
+floor of the hk learner in numpy.
 
 Each learner's loop and the integration-only loop (a fresh env replaying its commands) run side by
 side, best of ``--repeats``, in the CPU time of this process.  Numbers are written to
@@ -39,6 +42,15 @@ import time
 import numpy as np
 
 from hkrl_edu.experiments import PendulumConfig
+from hkrl_edu.hk_params import (
+    ROBUST_C0_CLIP,
+    ROBUST_C_CLIP,
+    ROBUST_D0_CLIP,
+    ROBUST_D_CLIP,
+    ROBUST_ETA_CLIP,
+    ROBUST_NU_CLIP,
+    ROBUST_Z_CLIP,
+)
 from hkrl_edu.noise import TAU_N, coloured_noise_step
 from hkrl_edu.pendulum_batch import PendulumSwingUpBatch
 
@@ -132,12 +144,60 @@ class Ideal:
         if self.hk is None:
             self.n = self.a * self.n + self.bn * self.N[self.k]
             self.k += 1
+        elif isinstance(self.hk, IdealHK):
+            self.n = self.hk.step(obs, self.u)
         else:
             self.n = self.hk.step(self.sensors.hk_input(obs), u_prev=self.u[:, None])[:, 0]
         sigma = np.clip((p.V1 - V) * (p.sigma0 / (p.V1 - p.V0)), 0.0, p.sigma0)
         self.u = (2.0 / np.pi) * np.arctan((0.5 * np.pi) * (A + sigma * self.n))
         self.b_prev, self.V_prev, self.n_prev, self.first = b, V, self.n, False
         return self.u
+
+
+class IdealHK:
+    """The pendulum's homeokinetic probe (m = 1, n = 2, robust mode, model input u, timing "lpz")
+    with every product written out and no checks; the same rules as the package's controller."""
+
+    def __init__(self, learner):
+        hk = learner.hk
+        self.eC, self.eD, self.lD, self.lR = hk.eps_C, hk.eps_D, hk.lambda_D, hk.lambda_R
+        self.clips = (ROBUST_Z_CLIP, ROBUST_ETA_CLIP, ROBUST_NU_CLIP, ROBUST_C_CLIP,
+                      ROBUST_C0_CLIP, ROBUST_D_CLIP, ROBUST_D0_CLIP)
+        self.C = hk.C[:, 0, :].copy()        # (B, 2): the one row of C
+        self.C0 = hk.C0[:, 0].copy()         # (B,)
+        self.D = hk.D[:, :, 0].copy()        # (B, 2): the one column of D
+        self.D0 = hk.D0.copy()               # (B, 2)
+        # the history of the learner's first step
+        self.x_prev, self.z_prev, self.y_prev = hk.x_prev.copy(), hk.z_prev[:, 0].copy(), hk.y_prev[:, 0].copy()
+        self.first = not hk.valid.all()
+        self.scale = 1.0 / learner.sensors.omega_scale
+
+    def step(self, obs, u_prev):
+        zc, ec, nc, cc, c0c, dc, d0c = self.clips
+        x = np.empty((B, 2))
+        phi = obs[:, 0] - np.pi
+        x[:, 0] = (phi - TWO_PI * np.rint(phi * (1.0 / TWO_PI))) * (1.0 / np.pi)
+        x[:, 1] = obs[:, 1] * self.scale
+        if not self.first:
+            C, D = self.C, self.D
+            xi = D * u_prev[:, None] + self.D0 - x                    # Eq. (7)
+            eta = (D * xi).sum(1) / ((D * D).sum(1) + self.lD)        # Eq. (9)
+            zz = np.clip(self.z_prev, -zc, zc) - np.clip(eta, -ec, ec)
+            e = np.exp(-2.0 * np.abs(zz))
+            gp = np.maximum(4.0 * e / ((1.0 + e) * (1.0 + e)), 1e-12)  # LpzRobots' g'(z, eta)
+            r = (C * D).sum(1)                                        # R = C D, a scalar
+            chi = eta / gp / (r * r + self.lR)
+            nu = np.clip(r * chi, -nc, nc)
+            w = chi * self.y_prev * eta / gp
+            dC = self.eC * (chi[:, None] * (D * nu[:, None]) - 2.0 * w[:, None] * self.x_prev)
+            self.C = C + np.clip(dC, -cc, cc)
+            self.C0 = self.C0 + np.clip(-2.0 * self.eC * w, -c0c, c0c)
+            self.D = D + np.clip(-self.eD * xi * u_prev[:, None], -dc, dc)
+            self.D0 = self.D0 + np.clip(-0.2 * self.eD * xi, -d0c, d0c)
+        z = (self.C * x).sum(1) + self.C0                            # Eq. (6)
+        K = np.tanh(z)
+        self.x_prev, self.z_prev, self.y_prev, self.first = x, z, K, False
+        return K
 
 
 def _start(controller):
@@ -158,8 +218,10 @@ def _stepper(kind, env, learner, rngs, steps):
             return learner.step(obs, r, learn_probe=~info["penalised"], new_trial=done,
                                 obs_new=env.reset(rngs, rows=done) if done.any() else None)
         return act
-    lrn = (Lean(learner) if kind == "lean" else
-           Ideal(learner, learner.hk if kind == "ideal+hk" else None, steps))
+    probe = {"ideal": None, "ideal+hk": learner.hk}.get(kind)
+    if kind == "ideal+ideal hk":
+        probe = IdealHK(learner)
+    lrn = Lean(learner) if kind == "lean" else Ideal(learner, probe, steps)
 
     def act(obs, r, done, info):
         if done.any():
@@ -175,7 +237,7 @@ def measure(kind: str, steps: int, repeats: int) -> dict:
     best_full = best_env = np.inf
     bitwise = None
     for _ in range(repeats):
-        cfg, env, learner, rngs, u = _start("hk" if kind == "ideal+hk" else "rl")
+        cfg, env, learner, rngs, u = _start("hk" if "hk" in kind else "rl")
         act = _stepper(kind, env, learner, rngs, steps)
         commands = []
         c0 = time.process_time()
@@ -214,6 +276,22 @@ def _lean_matches() -> tuple[bool, int]:
         n += 1
 
 
+def _ideal_hk_matches(steps: int = 500) -> float:
+    """IdealHK against the package's controller on the same sensor and command sequence (random
+    pendulum states, commands in (-1, 1)): the largest difference of the probes (in (-1, 1))."""
+    _, _, learner, _, _ = _start("hk")
+    ideal, hk = IdealHK(learner), learner.hk
+    rng = np.random.default_rng(1)
+    u, worst = np.zeros(B), 0.0
+    for _ in range(steps):
+        obs = np.stack([rng.uniform(-np.pi, np.pi, B), rng.uniform(-8, 8, B)], axis=-1)
+        k_pkg = hk.step(learner.sensors.hk_input(obs), u_prev=u[:, None])[:, 0]
+        k_ideal = ideal.step(obs, u)
+        worst = max(worst, float(np.max(np.abs(k_pkg - k_ideal))))
+        u = np.tanh(rng.standard_normal(B))
+    return worst
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=2000, help="control steps per loop")
@@ -223,12 +301,14 @@ def main(argv=None):
     print("| learner | loop, CPU (us per step) | integration-only loop, CPU (us) | ratio |")
     print("|---|---|---|---|")
     notes = []
-    for kind in ("package", "lean", "ideal", "ideal+hk"):
+    for kind in ("package", "lean", "ideal", "ideal+hk", "ideal+ideal hk"):
         m = measure(kind, args.steps, args.repeats)
         print(f"| {kind} | {m['full']:.0f} | {m['env']:.0f} | {m['ratio']:.2f}x |", flush=True)
         if m["bitwise"] is not None:
             notes.append(f"lean against the package: bitwise {m['bitwise'][0]} over the "
                          f"{m['bitwise'][1]} steps before the first trial end")
+    notes.append(f"ideal hk against the package's controller: largest difference of the probes "
+                 f"(which lie in (-1, 1)) over 500 random steps {_ideal_hk_matches():.1e}")
     print()
     print("; ".join(notes))
     print(f"B = {B}, {args.steps} steps, best of {args.repeats}; load average "
