@@ -37,12 +37,16 @@ CPU_PER_STEP = {100: {"rl": 549e-6, "hk": 660e-6}, 400: {"rl": 1543e-6, "hk": 19
 MIN_AGREEMENT, MIN_WILSON_LOWER, MAX_MINUTES = 0.8, 0.6, 10.0
 
 
-def protocol_minutes(runs: int, trials: int, trial_duration: float, physics_hz: int) -> float:
-    """Wall minutes of R runs x T trials of L seconds per controller, one controller per core."""
+def protocol_minutes(runs: int, trials: int, trial_duration: float, physics_hz: int,
+                     control_hz: int = 50) -> float:
+    """Wall minutes of R runs x T trials of L seconds per controller, one controller per core
+    (``CPU_PER_STEP`` is per control step at 50 Hz, the paper's)."""
     if physics_hz not in CPU_PER_STEP:
         raise ValueError(f"physics_hz must be one of {sorted(CPU_PER_STEP)} (the measured rates), "
                          f"got {physics_hz!r}")
-    steps = runs * trials * trial_duration * 50  # 50 Hz control
+    if control_hz != 50:
+        raise ValueError(f"control_hz must be 50 (the measured rate), got {control_hz!r}")
+    steps = runs * trials * trial_duration * control_hz
     return max(steps * c for c in CPU_PER_STEP[physics_hz].values()) / 60
 
 
@@ -78,7 +82,8 @@ def main(argv=None):
             if min(len(a) for a in done.values()) < R or T > min(a.shape[1] for a in done.values()):
                 continue
             a = protocol_agreement(done, R, T, min(args.window, T), full)
-            minutes = protocol_minutes(R, T, cfg["trial_duration"], cfg["physics_hz"])
+            minutes = protocol_minutes(R, T, cfg["trial_duration"], cfg["physics_hz"],
+                                       cfg["control_hz"])
             ok = (a["fraction"] >= MIN_AGREEMENT and a["ci95"][0] >= MIN_WILSON_LOWER
                   and minutes <= MAX_MINUTES)
             if ok and (best is None or minutes < best[0]):

@@ -4,7 +4,7 @@
 
 The goal for Fig. 2 is a loop at most 2.0x the integration-only loop over the same steps
 (``bench_learners.py --fig2-ratio``).  This script asks whether any numpy code can meet it, by
-running the same Fig. 2 loop (B = 50 pendulums, ``PendulumSwingUpBatch``) with three learners:
+running the same Fig. 2 loop (B = 50 pendulums, ``PendulumSwingUpBatch``) with five learners:
 
 ``package``
     :class:`hkrl_edu.agents.Learner` (rl), as Fig. 2 runs it.
@@ -40,6 +40,7 @@ import os
 import time
 
 import numpy as np
+from bench_learners import _pendulum_start, replay_pendulum
 
 from hkrl_edu.experiments import PendulumConfig
 from hkrl_edu.hk_params import (
@@ -52,7 +53,6 @@ from hkrl_edu.hk_params import (
     ROBUST_Z_CLIP,
 )
 from hkrl_edu.noise import TAU_N, coloured_noise_step
-from hkrl_edu.pendulum_batch import PendulumSwingUpBatch
 
 TWO_PI = 2.0 * np.pi
 B = 50
@@ -200,16 +200,6 @@ class IdealHK:
         return K
 
 
-def _start(controller):
-    cfg = PendulumConfig()
-    env = PendulumSwingUpBatch(B, cfg.params())
-    learner = cfg.learner(controller, B)
-    rngs = [np.random.default_rng(i) for i in range(B)]
-    learner.start_trial()
-    u = learner.step(env.reset(rngs), np.zeros(B), learn=False, learn_probe=False)
-    return cfg, env, learner, rngs, u
-
-
 def _stepper(kind, env, learner, rngs, steps):
     """``act(obs, r, done, info) -> u``: the learner of ``kind`` after one env step, with the
     done rows reset (the package's learner also starts their trials)."""
@@ -237,7 +227,8 @@ def measure(kind: str, steps: int, repeats: int) -> dict:
     best_full = best_env = np.inf
     bitwise = None
     for _ in range(repeats):
-        cfg, env, learner, rngs, u = _start("hk" if "hk" in kind else "rl")
+        cfg = PendulumConfig()
+        env, learner, rngs, u = _pendulum_start(cfg, "hk" if "hk" in kind else "rl", B)
         act = _stepper(kind, env, learner, rngs, steps)
         commands = []
         c0 = time.process_time()
@@ -246,15 +237,7 @@ def measure(kind: str, steps: int, repeats: int) -> dict:
             obs, r, done, info = env.step(u)
             u = act(obs, r, done, info)
         best_full = min(best_full, time.process_time() - c0)
-        env2 = PendulumSwingUpBatch(B, cfg.params())
-        rngs2 = [np.random.default_rng(i) for i in range(B)]
-        env2.reset(rngs2)
-        c0 = time.process_time()
-        for u_ in commands:
-            _, _, done, _ = env2.step(u_)
-            if done.any():
-                env2.reset(rngs2, rows=done)
-        best_env = min(best_env, time.process_time() - c0)
+        best_env = min(best_env, replay_pendulum(cfg, commands)[1])
     if kind == "lean":
         bitwise = _lean_matches()
     return {"full": best_full / steps * 1e6, "env": best_env / steps * 1e6,
@@ -263,7 +246,7 @@ def measure(kind: str, steps: int, repeats: int) -> dict:
 
 def _lean_matches() -> tuple[bool, int]:
     """Lean against the package, step by step, until the first trial ends: (all equal, steps)."""
-    _, env, learner, rngs, u = _start("rl")
+    env, learner, rngs, u = _pendulum_start(PendulumConfig(), "rl", B)
     lean = Lean(learner)
     same, n = True, 0
     while True:
@@ -279,7 +262,7 @@ def _lean_matches() -> tuple[bool, int]:
 def _ideal_hk_matches(steps: int = 500) -> float:
     """IdealHK against the package's controller on the same sensor and command sequence (random
     pendulum states, commands in (-1, 1)): the largest difference of the probes (in (-1, 1))."""
-    _, _, learner, _, _ = _start("hk")
+    _, learner, _, _ = _pendulum_start(PendulumConfig(), "hk", B)
     ideal, hk = IdealHK(learner), learner.hk
     rng = np.random.default_rng(1)
     u, worst = np.zeros(B), 0.0

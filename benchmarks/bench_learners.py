@@ -85,6 +85,24 @@ def profile_pendulum(controller: str, B: int, steps: int):
     return wall / steps * 1e6, {g: 100 * t / total for g, t in split.items()}
 
 
+def replay_pendulum(cfg, commands) -> tuple[float, float]:
+    """The integration-only loop: a fresh batch of pendulums from the same start states as
+    :func:`_pendulum_start`'s, stepped with ``commands`` (the done rows reset, no learner).
+    Returns its wall and CPU time (s)."""
+    from hkrl_edu.pendulum_batch import PendulumSwingUpBatch
+
+    B = len(commands[0])
+    env = PendulumSwingUpBatch(B, cfg.params())
+    rngs = [np.random.default_rng(i) for i in range(B)]
+    env.reset(rngs)
+    w0, c0 = time.perf_counter(), time.process_time()
+    for u in commands:
+        _, _, done, _ = env.step(u)
+        if done.any():
+            env.reset(rngs, rows=done)
+    return time.perf_counter() - w0, time.process_time() - c0
+
+
 def fig2_ratio(controller: str, B: int = 50, steps: int = 2000, repeats: int = 3) -> dict:
     """Fig. 2's loop against the integration-only loop over the same steps, side by side.
 
@@ -93,8 +111,6 @@ def fig2_ratio(controller: str, B: int = 50, steps: int = 2000, repeats: int = 3
     with those commands (the same integrations and resets, no learner). Interleaved, ``repeats``
     times. Returns the best per-step times (us, wall and CPU) of both loops and their ratios.
     """
-    from hkrl_edu.pendulum_batch import PendulumSwingUpBatch
-
     cfg = PendulumConfig()
     best = {"full_wall": np.inf, "full_cpu": np.inf, "env_wall": np.inf, "env_cpu": np.inf}
 
@@ -114,17 +130,9 @@ def fig2_ratio(controller: str, B: int = 50, steps: int = 2000, repeats: int = 3
         w1, c1 = clocks()
         best["full_wall"] = min(best["full_wall"], w1 - w0)
         best["full_cpu"] = min(best["full_cpu"], c1 - c0)
-        env = PendulumSwingUpBatch(B, cfg.params())
-        rngs = [np.random.default_rng(i) for i in range(B)]
-        env.reset(rngs)
-        w0, c0 = clocks()
-        for u in commands:
-            _, _, done, _ = env.step(u)
-            if done.any():
-                env.reset(rngs, rows=done)
-        w1, c1 = clocks()
-        best["env_wall"] = min(best["env_wall"], w1 - w0)
-        best["env_cpu"] = min(best["env_cpu"], c1 - c0)
+        wall, cpu = replay_pendulum(cfg, commands)
+        best["env_wall"] = min(best["env_wall"], wall)
+        best["env_cpu"] = min(best["env_cpu"], cpu)
     out = {k: v / steps * 1e6 for k, v in best.items()}
     out["ratio_wall"] = best["full_wall"] / best["env_wall"]
     out["ratio_cpu"] = best["full_cpu"] / best["env_cpu"]
