@@ -70,6 +70,7 @@ def main(argv=None):
     cfg = json.loads((args.collection / "hexapod.config.json").read_text())
     data = run_arrays(read_parts(args.collection)[0])
     full = full_ordering(args.full)
+    control_hz = round(1.0 / cfg["ac"]["dt"])  # the config stores the control step, ac.dt
     print(f"full run: hk {'above' if full > 0 else 'below'} rl; collection: "
           f"{ {c: a.shape for c, a in data.items()} } runs x trials of {cfg['trial_duration']:g} s")
     print("| runs | trials | seeds | agree | fraction (95 % interval) | wall on 2 cores (min) | qualifies |")
@@ -83,7 +84,7 @@ def main(argv=None):
                 continue
             a = protocol_agreement(done, R, T, min(args.window, T), full)
             minutes = protocol_minutes(R, T, cfg["trial_duration"], cfg["physics_hz"],
-                                       cfg["control_hz"])
+                                       control_hz)
             ok = (a["fraction"] >= MIN_AGREEMENT and a["ci95"][0] >= MIN_WILSON_LOWER
                   and minutes <= MAX_MINUTES)
             if ok and (best is None or minutes < best[0]):
