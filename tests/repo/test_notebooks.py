@@ -192,10 +192,12 @@ def test_kernel_colab_cell_and_scale_switch():
 # execution
 
 
-#: The two notebooks that take most of a minute each (the hexapod's, and the variants'): they run
-#: with ``-m slow``, and the course site's build in .ci/run executes every notebook anyway (a cell
-#: that fails, or an assert in it, fails the build), so CI executes all six on every run.
-SLOW_NOTEBOOKS = ("04_hexapod", "05_beyond")
+#: The three notebooks that take most of a minute each (the pendulum's, 42 s on a clean clone on
+#: 2 cores on 2026-12-24, the hexapod's, and the variants'): they run with ``-m slow``, and the
+#: course site's build in .ci/run executes every notebook anyway (a cell that fails, or an assert
+#: in it, fails the build), so CI executes all six on every run.  The default suite keeps the
+#: three short ones (00-02).
+SLOW_NOTEBOOKS = ("03_pendulum", "04_hexapod", "05_beyond")
 
 
 @pytest.mark.parametrize("path", [pytest.param(p, marks=pytest.mark.slow)
