@@ -3,16 +3,11 @@ run's ordering, its cost, and the cheapest protocol that qualifies."""
 
 from __future__ import annotations
 
-import importlib
-import sys
-
 import pytest
 from _results_support import results_folder
-from conftest import ROOT
+from conftest import analysis_module
 
-if str(ROOT / "analysis") not in sys.path:
-    sys.path.insert(0, str(ROOT / "analysis"))
-cs = importlib.import_module("classroom_study")
+cs = analysis_module("classroom_study")
 
 CONFIG = {"trial_duration": 10.0, "physics_hz": 400, "ac": {"dt": 0.02}}
 

@@ -3,23 +3,12 @@ figure of learned motions shows, the tables of parameter sweeps."""
 
 from __future__ import annotations
 
-import importlib
-import sys
-
 import numpy as np
 import pytest
 from _results_support import results_folder as _folder
-from conftest import ROOT
+from conftest import analysis_module
 
-
-def _analysis(name: str):
-    """A module of the repository's analysis/ folder, imported as its scripts import it."""
-    if str(ROOT / "analysis") not in sys.path:
-        sys.path.insert(0, str(ROOT / "analysis"))
-    return importlib.import_module(name)
-
-
-fr = _analysis("fig4_reports")
+fr = analysis_module("fig4_reports")
 
 
 def test_sweep_table_uses_the_first_trials_of_the_runs_that_have_them(tmp_path):

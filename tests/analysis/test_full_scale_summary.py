@@ -4,25 +4,15 @@ is read as it is."""
 
 from __future__ import annotations
 
-import importlib
 import json
-import sys
 
 import numpy as np
 import pytest
-from conftest import ROOT
+from conftest import ROOT, analysis_module
 
 from hkrl_edu.experiments.checkpoints import write_row_checkpoint
 
-
-def _analysis(name: str):
-    """A module of the repository's analysis/ folder, imported as its scripts import it."""
-    if str(ROOT / "analysis") not in sys.path:
-        sys.path.insert(0, str(ROOT / "analysis"))
-    return importlib.import_module(name)
-
-
-fs = _analysis("full_scale_summary")
+fs = analysis_module("full_scale_summary")
 
 SPEC = {"folder": "run", "label": "a run", "plan_before_data": True,
         "planned": {"runs": 2, "trials": 600, "trial_duration": 20.0, "seed": 0},

@@ -2,25 +2,15 @@
 
 from __future__ import annotations
 
-import importlib
 import math
-import sys
 
 import numpy as np
 import pytest
-from conftest import ROOT
+from conftest import analysis_module
 
 from hkrl_edu.hexapod import AXIS_LIMITS, tripod_gait
 
-
-def _analysis(name: str):
-    """A module of the repository's analysis/ folder, imported as its scripts import it."""
-    if str(ROOT / "analysis") not in sys.path:
-        sys.path.insert(0, str(ROOT / "analysis"))
-    return importlib.import_module(name)
-
-
-ga = _analysis("gait_anatomy")
+ga = analysis_module("gait_anatomy")
 
 
 def _metrics(theta, hz=50):
