@@ -7,8 +7,10 @@ from __future__ import annotations
 
 import hashlib
 import json
+import os
 import pickle
 import shutil
+import subprocess
 import sys
 from pathlib import Path
 
@@ -52,21 +54,60 @@ def learner_digest(parts: Path) -> dict:
     return out
 
 
-def run_cli(argv: list) -> None:
-    from hkrl_edu.cli import main
+def _machine_in(env: dict | None) -> dict:
+    """machine_info() as a fresh interpreter with ``env``'s variables reports it."""
+    code = ("import json; from hkrl_edu.experiments.runner import machine_info; "
+            "print(json.dumps(machine_info()))")
+    done = subprocess.run([sys.executable, "-c", code], env={**os.environ, **(env or {})},
+                          capture_output=True, text=True, check=True)
+    return json.loads(done.stdout)
 
-    rc = main(argv + ["--no-progress"])
+
+def golden_machine_env(ref: dict, here: dict) -> dict | None:
+    """The environment in which this machine computes the golden machine's bits, or None.
+
+    ``{}`` on the golden machine itself. On the same CPU family with more SIMD extensions (say
+    AVX-512 besides X86_V3), numpy can be told not to dispatch to the extra ones
+    (``NPY_DISABLE_CPU_FEATURES``); that is returned if a fresh interpreter with it set reports
+    the golden machine's extensions. None when this machine lacks one of them, or numpy refuses.
+    """
+    key = ("cpu", "numpy_simd")
+    if all(here[k] == ref[k] for k in key):
+        return {}
+    extra = [f for f in here["numpy_simd"] if f not in ref["numpy_simd"]]
+    if here["cpu"] != ref["cpu"] or not extra or not set(ref["numpy_simd"]) <= set(here["numpy_simd"]):
+        return None
+    env = {"NPY_DISABLE_CPU_FEATURES": " ".join(extra)}
+    try:
+        seen = _machine_in(env)
+    except (subprocess.CalledProcessError, ValueError):
+        return None
+    return env if all(seen[k] == ref[k] for k in key) else None
+
+
+def run_cli(argv: list, env: dict | None = None) -> None:
+    """``hkrl-edu argv --no-progress``: in this process, or in a fresh interpreter when ``env``
+    has variables to set (numpy reads its dispatch settings once, at import)."""
+    argv = argv + ["--no-progress"]
+    if env:
+        done = subprocess.run([sys.executable, "-m", "hkrl_edu", *argv],
+                              env={**os.environ, **env}, capture_output=True, text=True)
+        rc, why = done.returncode, done.stderr[-2000:]
+    else:
+        from hkrl_edu.cli import main
+
+        rc, why = main(argv), ""
     if rc not in (0, None):
-        raise RuntimeError(f"hkrl-edu {' '.join(argv)} returned {rc}")
+        raise RuntimeError(f"hkrl-edu {' '.join(argv)} returned {rc}\n{why}")
 
 
-def hexapod_run(hz: int, out: Path) -> Path:
-    run_cli(["hexapod", *HEXAPOD_ARGS, "--set", f"physics_hz={hz}", "--out", str(out)])
+def hexapod_run(hz: int, out: Path, env: dict | None = None) -> Path:
+    run_cli(["hexapod", *HEXAPOD_ARGS, "--set", f"physics_hz={hz}", "--out", str(out)], env)
     return out
 
 
-def pendulum_run(out: Path) -> Path:
-    run_cli(["pendulum", *PENDULUM_ARGS, "--out", str(out)])
+def pendulum_run(out: Path, env: dict | None = None) -> Path:
+    run_cli(["pendulum", *PENDULUM_ARGS, "--out", str(out)], env)
     return out
 
 
