@@ -305,10 +305,16 @@ def _machines_used(prev: dict) -> list:
     if changed and last is not None:
         import warnings
 
+        extra = [f for f in here["numpy_simd"] if f not in (last.get("numpy_simd") or [])]
+        hint = ""
+        if (here["cpu"] == last.get("cpu") and extra
+                and set(last.get("numpy_simd") or []) <= set(here["numpy_simd"])):
+            hint = (f"; this CPU only adds SIMD extensions, so restarting with "
+                    f"NPY_DISABLE_CPU_FEATURES=\"{' '.join(extra)}\" set would keep the bits")
         warnings.warn(f"resuming on another machine ({here['cpu']}, numpy SIMD "
-                      f"{here['numpy_simd']}) than the last session's ({machines[-1]['cpu']}, "
-                      f"{machines[-1]['numpy_simd']}): the run continues from its checkpoints, "
-                      "but its numbers will not be bitwise those of a run on one machine",
+                      f"{here['numpy_simd']}) than the last session's ({last['cpu']}, "
+                      f"{last['numpy_simd']}): the run continues from its checkpoints, "
+                      f"but its numbers will not be bitwise those of a run on one machine{hint}",
                       RuntimeWarning, stacklevel=3)
     if changed:
         machines.append(here)

@@ -412,6 +412,15 @@ def test_metadata_records_the_machines_of_a_resumed_run():
     with pytest.warns(RuntimeWarning, match="another machine.*Some Xeon"):
         used = ex._machines_used(other)
     assert [m["cpu"] for m in used] == ["Some Xeon", here["cpu"]]
+    # the same CPU with fewer SIMD extensions before: the warning names the ones to switch off
+    if len(here["numpy_simd"]) > 1:
+        fewer = {"machines": [dict(here, numpy_simd=here["numpy_simd"][:1], platform="p")]}
+        extra = " ".join(here["numpy_simd"][1:])
+        with pytest.warns(RuntimeWarning, match=f'NPY_DISABLE_CPU_FEATURES="{extra}"'):
+            ex._machines_used(fewer)
+    with pytest.warns(RuntimeWarning) as seen:
+        ex._machines_used(other)
+    assert "NPY_DISABLE_CPU_FEATURES" not in str(seen[0].message)  # another CPU: no such hint
 
 
 # --- batch invariance: an experiment's numbers do not depend on the batch it shares ------------
