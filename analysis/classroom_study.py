@@ -33,7 +33,9 @@ from hkrl_edu.experiments.stats import protocol_agreement
 #: rate; measured on idle cores on 2026-12-18 (docs/benchmarks_learners.md, third session).  A
 #: classroom's R = 1-3 runs share less of the learner's cost, so these read low for it: on idle
 #: cores on 2026-12-24, 20 trials of 10 s at 400 Hz took 24.5 s (R = 1) and 43.9 s (R = 2) with
-#: the whole CLI, about 12 % and 6 % above this model once its 3 s start-up is taken off.
+#: the whole CLI, about 12 % and 6 % above this model once its 3 s start-up is taken off.  A
+#: protocol's own wall time is measured in full before it is chosen: 1 run x 300 trials of 10 s
+#: at 400 Hz took 4 min 41 s on idle cores on 2026-12-25 (another machine, with AVX-512), 4.8 here.
 CPU_PER_STEP = {100: {"rl": 549e-6, "hk": 660e-6}, 400: {"rl": 1543e-6, "hk": 1922e-6}}
 #: The protocol's targets (docs/results.md, the plan's section 4).
 MIN_AGREEMENT, MIN_WILSON_LOWER, MAX_MINUTES = 0.8, 0.6, 10.0
