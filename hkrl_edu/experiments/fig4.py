@@ -30,6 +30,7 @@ from hkrl_edu.experiments.runner import (
     _versions,
     atomic_write,
     batch_ranges,
+    extra_simd,
     load_csv,
     machine_info,
     merge_parts,
@@ -305,10 +306,9 @@ def _machines_used(prev: dict) -> list:
     if changed and last is not None:
         import warnings
 
-        extra = [f for f in here["numpy_simd"] if f not in (last.get("numpy_simd") or [])]
+        extra = extra_simd(last, here)
         hint = ""
-        if (here["cpu"] == last.get("cpu") and extra
-                and set(last.get("numpy_simd") or []) <= set(here["numpy_simd"])):
+        if extra:
             hint = (f"; this CPU only adds SIMD extensions, so restarting with "
                     f"NPY_DISABLE_CPU_FEATURES=\"{' '.join(extra)}\" set would keep the bits")
         warnings.warn(f"resuming on another machine ({here['cpu']}, numpy SIMD "

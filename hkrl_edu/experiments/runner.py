@@ -226,6 +226,19 @@ def machine_info() -> dict:
     return {"cpu": cpu, "numpy_simd": simd}
 
 
+def extra_simd(first: dict, here: dict) -> list | None:
+    """The SIMD extensions this machine (``here``, a :func:`machine_info`) has beyond ``first``'s.
+
+    ``[]`` for the same machine; None for another CPU or one that lacks an extension of
+    ``first``'s. Otherwise numpy started with ``NPY_DISABLE_CPU_FEATURES`` set to them dispatches
+    as on the first machine, and so computes its bits.
+    """
+    mine, theirs = list(here.get("numpy_simd") or []), list(first.get("numpy_simd") or [])
+    if here.get("cpu") != first.get("cpu") or not set(theirs) <= set(mine):
+        return None
+    return [f for f in mine if f not in theirs]
+
+
 def _count_rows(path: Path) -> int:
     try:
         with open(path, "rb") as fh:

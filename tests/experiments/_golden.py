@@ -71,11 +71,13 @@ def golden_machine_env(ref: dict, here: dict) -> dict | None:
     (``NPY_DISABLE_CPU_FEATURES``); that is returned if a fresh interpreter with it set reports
     the golden machine's extensions. None when this machine lacks one of them, or numpy refuses.
     """
+    from hkrl_edu.experiments.runner import extra_simd
+
     key = ("cpu", "numpy_simd")
     if all(here[k] == ref[k] for k in key):
         return {}
-    extra = [f for f in here["numpy_simd"] if f not in ref["numpy_simd"]]
-    if here["cpu"] != ref["cpu"] or not extra or not set(ref["numpy_simd"]) <= set(here["numpy_simd"]):
+    extra = extra_simd(ref, here)
+    if not extra:
         return None
     env = {"NPY_DISABLE_CPU_FEATURES": " ".join(extra)}
     try:
