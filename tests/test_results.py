@@ -75,3 +75,21 @@ def test_fig4_decided_recomputes_from_csv_and_results_md_reports_the_plan():
     block = doc[doc.index("<!-- fig4-result: begin"):doc.index("<!-- fig4-result: end -->")]
     for line in fig4_result_lines(summary):
         assert line in block, line
+
+
+CONVERGED = ROOT / "results" / "fig4"  # the decisive run at the converged step (second plan)
+
+
+@pytest.mark.skipif(not (CONVERGED / "hexapod.csv").exists(),
+                    reason="the decisive run at the converged step has not finished")
+def test_fig4_converged_run_windows_in_results_md_are_what_its_csv_gives():
+    from hkrl_edu.experiments import summarise_hexapod
+    from hkrl_edu.experiments.reports import window_table
+
+    data, meta, doc = _committed(CONVERGED, "hexapod", (10, 4000))
+    assert json.loads(json.dumps(summarise_hexapod(data))) == meta["summary"]
+    block = doc[doc.index("<!-- fig4-windows-400hz: begin"):doc.index("<!-- fig4-windows-400hz: end -->")]
+    lines = window_table(data, 200)
+    assert len(lines) == 2 + 20  # header, rule and the twenty 200-trial windows
+    for line in lines:
+        assert line in block, line
