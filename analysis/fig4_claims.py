@@ -50,7 +50,7 @@ def cells(r: dict) -> dict:
     means_differ = B["welch"]["p"] < r["alpha"] and B["permutation"]["p"] < r["alpha"]
     end = (f"{_rank('B', B, r)} as a rank order; means {B['mean']['hk']:.3f} against "
            f"{B['mean']['rl']:.3f} m/s {'differ' if means_differ else 'do not differ'} "
-           f"(Welch p = {B['welch']['p']:.2f}, permutation p = {B['permutation']['p']:.3f}); "
+           f"(Welch p = {B['welch']['p']:.2g}, permutation p = {B['permutation']['p']:.3f}); "
            f"medians {B['median']['hk']:.3f} against {B['median']['rl']:.3f}")
     lead = r["lead_from_trial"]
     lead_text = ("hk is not ahead in the last 200-trial block" if lead is None else
