@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from hkrl_edu.experiments.reports import read_parts, run_arrays
-from hkrl_edu.experiments.stats import protocol_agreement
+from hkrl_edu.experiments.stats import CLASSROOM_WINDOW, protocol_agreement
 
 #: CPU seconds per run and 20 ms control step (env + learner), R = 10 runs in a batch, by physics
 #: rate; measured on idle cores on 2026-12-18 (docs/benchmarks_learners.md, third session).  A
@@ -69,7 +69,8 @@ def main(argv=None):
     ap.add_argument("--full", required=True, help="the full run's folder, or hk / rl")
     ap.add_argument("--runs", type=int, nargs="+", default=[1, 2, 3])
     ap.add_argument("--trials", type=int, nargs="+", default=[25, 50, 100, 150, 200, 300])
-    ap.add_argument("--window", type=int, default=25, help="trials averaged at the end")
+    ap.add_argument("--window", type=int, default=CLASSROOM_WINDOW,
+                    help="trials averaged at the end")
     args = ap.parse_args(argv)
     cfg = json.loads((args.collection / "hexapod.config.json").read_text())
     data = run_arrays(read_parts(args.collection)[0])

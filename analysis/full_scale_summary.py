@@ -14,6 +14,11 @@ which block) and copies each run's figure beside it. A run is
   finished run only);
 * ``not started`` when its folder does not exist yet (the protocol is the one planned).
 
+The file's ``classroom`` entry is the classroom study's verdict on the classroom preset
+(``HexapodConfig.SCALES["classroom"]``): how many of the collection's seeds run with that protocol
+order the two learners as the decisive run :data:`CLASSROOM_FULL` ends (``stats.protocol_agreement``
+over the last ``stats.CLASSROOM_WINDOW`` trials), so the quickstart can set a class's run against it.
+
 The package (:mod:`hkrl_edu.experiments.full_scale`) reads the file and fills generic sentences
 from it; this script is where the runs are named. ``tests/analysis/test_full_scale_summary.py``
 checks that the shipped file is what this script makes of the committed results. Rerun it after
@@ -30,9 +35,14 @@ from pathlib import Path
 
 import numpy as np
 
-from hkrl_edu.experiments import load_csv
+from hkrl_edu.experiments import HexapodConfig, load_csv
 from hkrl_edu.experiments.reports import read_parts, run_arrays
-from hkrl_edu.experiments.stats import fig4_claim, lead_from_block
+from hkrl_edu.experiments.stats import (
+    CLASSROOM_WINDOW,
+    fig4_claim,
+    lead_from_block,
+    protocol_agreement,
+)
 
 ROOT = Path(__file__).resolve().parent.parent
 DATA = ROOT / "hkrl_edu" / "data"
@@ -56,6 +66,12 @@ RUNS = (
      "plan_before_data": False, "planned": None,
      "figure_source": "docs/figures/fig4_3runs_200hz.png", "figure": "fig4_3runs_200hz.png"},
 )
+
+
+#: The classroom study: its collection of many short runs at seed 1, and the decisive run whose
+#: ordering at the end (trials 3801-4000) a classroom run is to show.
+CLASSROOM_COLLECTION = "results/sweeps/classroom_L10_400hz"
+CLASSROOM_FULL = "results/fig4"
 
 
 def _g(x: float, digits: int = 6) -> float:
@@ -133,11 +149,37 @@ def summarise(root: Path, spec: dict) -> dict:
     return entry
 
 
+def classroom(root: Path, collection: str = CLASSROOM_COLLECTION,
+              full: str = CLASSROOM_FULL) -> dict:
+    """The classroom study's verdict on the classroom preset: of the collection's seeds run with
+    the preset's protocol, how many order the learners as the finished run ``full`` does over its
+    last 200 trials (by their means over runs)."""
+    preset = HexapodConfig.at_scale("classroom")
+    folder = Path(root) / collection
+    cfg = json.loads((folder / "hexapod.config.json").read_text())
+    for name in ("trial_duration", "physics_hz"):
+        if cfg[name] != getattr(preset, name):
+            raise ValueError(f"{collection} has {name} = {cfg[name]!r}, the classroom preset "
+                             f"{getattr(preset, name)!r}: it cannot judge the preset")
+    data = _complete(load_csv(folder / "hexapod.csv"))
+    B = claim(_complete(load_csv(Path(root) / full / "hexapod.csv")))["B"]
+    leader = "hk" if B["mean"]["hk"] > B["mean"]["rl"] else "rl"
+    window = min(CLASSROOM_WINDOW, preset.trials)
+    a = protocol_agreement(data, preset.runs, preset.trials, window, 1 if leader == "hk" else -1)
+    return {"collection": collection, "collection_runs": int(min(len(v) for v in data.values())),
+            "collection_seed": cfg["seed"],
+            "protocol": {"runs": preset.runs, "trials": preset.trials,
+                         "trial_duration": preset.trial_duration, "physics_hz": preset.physics_hz},
+            "window": window, "full": {"folder": full, "trials": B["trials"], "leader": leader},
+            "seeds": a["seeds"], "agree": a["agree"], "ci95": [_g(v, 4) for v in a["ci95"]]}
+
+
 def build(root: Path = ROOT) -> dict:
     """The data file's content, from the results under ``root``."""
     return {"about": "the committed full-scale Fig. 4 runs; written by "
                      "analysis/full_scale_summary.py from results/, do not edit",
-            "block": BLOCK, "runs": [summarise(root, spec) for spec in RUNS]}
+            "block": BLOCK, "runs": [summarise(root, spec) for spec in RUNS],
+            "classroom": classroom(root)}
 
 
 def figures(root: Path, content: dict) -> dict:

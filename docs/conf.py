@@ -61,7 +61,9 @@ myst_dmath_double_inline = True
 # HKRL_DOCS_EXECUTE=off builds without executing (a quick look at the layout; not for CI).
 nb_execution_mode = os.environ.get("HKRL_DOCS_EXECUTE", "cache")
 nb_execution_cache_path = str(DOCS / "_build" / ".jupyter_cache")
-nb_execution_timeout = 600  # seconds per cell; every notebook runs well under a minute per cell
+# seconds per cell, a hang guard: the longest cell, notebook 04's classroom Fig. 4 run, takes about
+# 5 minutes on 2 idle cores; the margin is for loaded machines
+nb_execution_timeout = 1200
 nb_execution_raise_on_error = True  # a notebook that fails to execute fails the build
 nb_execution_in_temp = True  # run in a temporary folder, as the tests do: nothing lands in docs/
 nb_execution_show_tb = True

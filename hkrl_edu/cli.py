@@ -473,7 +473,13 @@ def cli_video(args) -> int:
 def cli_quickstart(args) -> int:
     import time
 
-    from hkrl_edu.experiments import HexapodConfig, PendulumConfig, run_hexapod, run_pendulum
+    from hkrl_edu.experiments import (
+        HexapodConfig,
+        PendulumConfig,
+        load_csv,
+        run_hexapod,
+        run_pendulum,
+    )
 
     out = Path(args.out)
     t0 = time.time()
@@ -488,20 +494,22 @@ def cli_quickstart(args) -> int:
                            force=force, progress=not args.no_progress)
     _print_summary("pendulum", summary, "t_up (s)")
     hcfg = HexapodConfig.at_scale("classroom", seed=args.seed)
-    print(f"Fig. 4 (classroom scale): hexapod walking, {hcfg.runs} runs x {hcfg.trials} trials of "
+    runs = f"{hcfg.runs} run{'' if hcfg.runs == 1 else 's'}"
+    print(f"Fig. 4 (classroom scale): hexapod walking, {runs} x {hcfg.trials} trials of "
           f"{hcfg.trial_duration:g} s per controller")
     hsummary = run_hexapod(hcfg, out / "hexapod", workers=args.workers, resume=resume,
                            force=force, progress=not args.no_progress)
     _print_summary("hexapod", hsummary, "speed (m/s)")
-    for line in _full_scale_lines(out, hsummary, hcfg.trials):
+    for line in _full_scale_lines(out, load_csv(out / "hexapod" / "hexapod.csv"), hcfg):
         print(line)
     print(f"quickstart done in {time.time() - t0:.0f} s; figures in {out}")
     return 0
 
 
-def _full_scale_lines(out: Path, summary: dict, trials: int) -> list[str]:
-    """What the quickstart says of the committed full-scale Fig. 4 runs, from the data shipped
-    with the package (:mod:`hkrl_edu.experiments.full_scale`), wrapped for the terminal."""
+def _full_scale_lines(out: Path, speeds: dict, cfg) -> list[str]:
+    """What the quickstart says of its hexapod run (``speeds``, per trial, made with ``cfg``)
+    against the committed full-scale Fig. 4 runs, from the data shipped with the package
+    (:mod:`hkrl_edu.experiments.full_scale`), wrapped for the terminal."""
     import textwrap
 
     from hkrl_edu.experiments import full_scale
@@ -511,7 +519,7 @@ def _full_scale_lines(out: Path, summary: dict, trials: int) -> list[str]:
     def wrap(text: str, indent: str = "  ") -> list[str]:
         return textwrap.wrap(text, 98, initial_indent=indent, subsequent_indent=indent)
 
-    lines = wrap(full_scale.first_trials_note(summary, trials, data))
+    lines = wrap(full_scale.first_trials_note(speeds, cfg, data))
     lines += ["  The committed full-scale Fig. 4 runs (shipped with hkrl_edu, not recomputed):"]
     for paragraph in full_scale.report(data):
         lines += wrap(paragraph, "    ")

@@ -189,8 +189,8 @@ def plot_hexapod(data: dict, path=None, every: int | None = None, window: int = 
     physics = f", {hz} Hz physics" if hz else ""
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.6))
     _runs_and_quartiles(a1, data, every)
-    a1.set_title(f"Fig. 4: hexapod, {runs} runs x {T} trials per controller{physics}",
-                 fontsize=10)
+    a1.set_title(f"Fig. 4: hexapod, {runs} run{'' if runs == 1 else 's'} x {T} trials per "
+                 f"controller{physics}", fontsize=10)
     for c, arr in data.items():
         with warnings.catch_warnings():  # trials no run has reached yet are NaN
             warnings.simplefilter("ignore", RuntimeWarning)
@@ -209,8 +209,9 @@ def plot_hexapod(data: dict, path=None, every: int | None = None, window: int = 
                             color=COLORS.get(c), lw=0.6, alpha=0.6)
     a2.set_ylim(bottom=0)
     a2.plot([], [], " ", label="thick: mean over runs; thin: each run")
+    length = getattr(cfg, "trial_duration", None)
     caption = ("Speed: the thorax's x-y displacement over the last 1 s, per control step, "
-               "averaged over the 20 s trial (m/s).")
+               f"averaged over the {f'{length:g} s ' if length else ''}trial (m/s).")
     return _finish(fig, a2, f"speed, moving average over {window} trials (m/s)", path, caption)
 
 

@@ -74,11 +74,11 @@ class HexapodConfig(RunConfig):
     hk: HomeokineticParams = field(default_factory=lambda: HomeokineticParams(
         model_input="y", sensor_noise=0.05))  #: the probe's, n = m = 12
 
-    #: the presets: the paper's protocol (the defaults) and the classroom's 2 runs x 50 trials of
-    #: 10 s, a hexapod's first trials only (the quickstart sets them against the full-scale runs),
-    #: at the default physics
+    #: the presets: the paper's protocol (the defaults) and the classroom's 1 run x 300 trials of
+    #: 10 s at the default physics, the cheapest protocol that orders the two learners as the
+    #: decisive run ends (docs/results.md, "Fig. 4, the whole claim", plan section 4)
     SCALES: ClassVar[dict] = {"paper": {},
-                              "classroom": dict(runs=2, trials=50, trial_duration=10.0)}
+                              "classroom": dict(runs=1, trials=300, trial_duration=10.0)}
 
     def __post_init__(self):
         from hkrl_edu._validate import check_int

@@ -4,14 +4,17 @@ notebook 04 show of them, wherever hkrl_edu is installed.
 The package data ``hkrl_edu/data/fig4_full_scale.json`` holds one entry per committed run (its
 folder in the repository, protocol, physics rate, status ``finished`` / ``running`` / ``not
 started``, trials done, the whole-claim test of :func:`~hkrl_edu.experiments.stats.fig4_claim`
-once finished, the mean speed per 200-trial block, who is ahead and from which block); the
+once finished, the mean speed per 200-trial block, who is ahead and from which block), and the
+classroom study's verdict on the classroom preset (``"classroom"``: in how many of its seeds that
+protocol orders the learners as the decisive run ends); the
 figures of the finished runs lie beside it. The repository's ``analysis/full_scale_summary.py``
 writes them from its results/ (checkpoints stay there). Here they are only read, and every
 sentence is filled from them:
 
 * :func:`load`, :func:`figure_bytes` -- the data and a figure;
 * :func:`run_lines` -- one run's state and result in plain sentences; :func:`report` -- all runs;
-* :func:`first_trials_note` -- a short run's ordering set against the full-scale runs';
+* :func:`first_trials_note` -- a short run's ordering set against the classroom study's and the
+  full-scale runs';
 * :func:`copy_figures` -- the figures into a folder, as the quickstart does.
 """
 
@@ -94,32 +97,59 @@ def report(data: dict | None = None) -> list[str]:
     return [" ".join(run_lines(run)) for run in data["runs"]]
 
 
-def _leader(summary: dict) -> str:
-    """Who is ahead over the last window of a run's summary (``run_hexapod``'s)."""
-    last = {c: list(summary[c]["windows"].values())[-1]["mean"] for c in ("rl", "hk")}
-    return "hk" if last["hk"] > last["rl"] else "rl"
+def _plural(n: int, word: str) -> str:
+    return f"{n} {word}{'' if n == 1 else 's'}"
 
 
-def first_trials_note(summary: dict, trials: int, data: dict | None = None) -> str:
-    """A short run (``trials`` per run, its ``summary``) set against the full-scale runs: who is
-    ahead at its end, who was ahead in the full-scale runs' first block, and which full-scale runs
-    end otherwise, from which trial."""
+def first_trials_note(speeds: dict, cfg, data: dict | None = None) -> str:
+    """A short run set against the full-scale runs, in sentences.
+
+    ``speeds = {"rl": (runs, trials), "hk": (runs, trials)}`` are its per-trial speeds (m/s) and
+    ``cfg`` its :class:`~hkrl_edu.experiments.fig4.HexapodConfig`. It orders the learners by
+    their means over its last ``window`` trials (the classroom study's, ``data["classroom"]``).
+    If its protocol is the one the classroom study judged, the note says how often that protocol
+    orders them as the decisive run ends; otherwise that no such measurement exists, and which
+    full-scale runs end with the other learner ahead.
+    """
+    import numpy as np
+
     data = load() if data is None else data
-    here = _leader(summary)
-    block = data["block"]
-    runs = [r for r in data["runs"] if r["block_means"]]
-    first = [("hk" if r["block_means"]["hk"][0] > r["block_means"]["rl"][0] else "rl")
-             for r in runs]
-    text = [f"This run shows a hexapod's first {trials} trials only; at its end {here} is ahead."]
-    if runs:
-        text.append(f"Over trials 1-{block}, {here} was ahead in {first.count(here)} of the "
-                    f"{len(runs)} full-scale runs with data.")
-    for r in runs:
+    room = data.get("classroom")
+    T = min(np.shape(a)[1] for a in speeds.values())
+    R = min(np.shape(a)[0] for a in speeds.values())
+    w = min(room["window"] if room else 25, T)
+    mean = {c: float(np.mean(np.asarray(speeds[c], float)[:, T - w:T])) for c in ("rl", "hk")}
+    here = "hk" if mean["hk"] > mean["rl"] else "rl"
+    text = [f"This run ({_plural(R, 'run')} x {T} trials of {cfg.trial_duration:g} s per "
+            f"controller, {cfg.physics_hz} Hz physics): over its last {w} trials hk walks at "
+            f"{mean['hk']:.3f} and rl at {mean['rl']:.3f} m/s, so {here} is ahead."]
+    p = room["protocol"] if room else None
+    if p and (R, T, cfg.trial_duration, cfg.physics_hz) == (
+            p["runs"], p["trials"], p["trial_duration"], p["physics_hz"]):
+        full = room["full"]
+        label = next((r["label"] for r in data["runs"] if r["folder"] == full["folder"]),
+                     full["folder"])
+        lo, hi = room["ci95"]
+        text.append(f"The full-scale run it is judged against, {label} ({full['folder']}), "
+                    f"ends with {full['leader']} ahead over trials {full['trials']}. The "
+                    f"classroom study ran this protocol "
+                    f"{room['seeds']} times ({room['collection']}, seed "
+                    f"{room['collection_seed']}): {full['leader']} was ahead over the last {w} "
+                    f"trials in {room['agree']} of {room['seeds']} (Wilson 95 % "
+                    f"{lo:.2f}-{hi:.2f}).")
+        if here != full["leader"]:
+            text.append(f"This run is one of the few that order them otherwise ("
+                        f"{room['seeds'] - room['agree']} of {room['seeds']} in the study): run "
+                        "it again with another --seed.")
+        return " ".join(text)
+    text.append("The classroom study did not measure this protocol, so how often it orders the "
+                "learners as the full-scale runs end is not known.")
+    for r in (r for r in data["runs"] if r["block_means"]):
         a = r["ahead"]
         if a is None or a["controller"] == here:
             continue
         state = "ends" if r["status"] == "finished" else "is, so far,"
-        beyond = f": beyond the {trials} trials here" if (a["from_trial"] or 0) > trials else ""
+        beyond = f": beyond the {T} trials here" if (a["from_trial"] or 0) > T else ""
         text.append(f"{r['label'][0].upper()}{r['label'][1:]} {state} with {a['controller']} "
                     f"ahead, from trial {a['from_trial']} on{beyond}.")
     return " ".join(text)

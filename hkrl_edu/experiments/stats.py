@@ -23,7 +23,7 @@ import numpy as np
 __all__ = ["t_interval", "fmt_interval", "mann_whitney_greater", "bootstrap_ratio_ci",
            "fig4_test", "occupancy_entropy", "wilson_interval", "protocol_agreement",
            "holm", "welch_greater", "permutation_mean_diff", "lead_from_block", "fig4_claim",
-           "step_converged", "CLAIM_READINGS"]
+           "step_converged", "CLAIM_READINGS", "CLASSROOM_WINDOW"]
 
 
 def t_interval(values) -> float | None:
@@ -110,6 +110,11 @@ def wilson_interval(k: int, n: int, z: float = 1.959964) -> tuple[float, float]:
     centre = (p + z * z / (2 * n)) / (1 + z * z / n)
     half = z * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
     return float(centre - half), float(centre + half)
+
+
+#: A short protocol's ordering: the mean over its last 25 trials (the classroom study's window,
+#: fixed with its first collection; docs/results.md, "A classroom run").
+CLASSROOM_WINDOW = 25
 
 
 def protocol_agreement(data: dict, runs: int, trials: int, window: int, full: int) -> dict:

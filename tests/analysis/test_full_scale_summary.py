@@ -118,3 +118,49 @@ def test_ahead_names_the_leader_of_the_last_block_and_the_block_it_leads_from():
     assert fs.ahead({"rl": hk, "hk": rl}, block=2)["controller"] == "rl"
     assert fs.ahead({"rl": rl, "hk": hk}, block=3)["through_trial"] == 6  # the last block of 2 is cut
     assert fs.ahead({"rl": rl[:, :1], "hk": hk[:, :1]}, block=2) is None
+
+
+def _finished(folder, data, trial_duration=20.0, seed=0, hz=400):
+    folder.mkdir(parents=True)
+    runs, trials = data["rl"].shape
+    cfg = {"runs": runs, "trials": trials, "trial_duration": trial_duration, "seed": seed,
+           "physics_hz": hz, "ac": {"dt": 0.02}, "hk": {"eps_C": 0.1}}
+    (folder / "hexapod.config.json").write_text(json.dumps(cfg))
+    rows = "".join(f"{c},{r},{t + 1},{float(a[r, t])!r}\n" for c, a in data.items()
+                   for r in range(runs) for t in range(trials))
+    (folder / "hexapod.csv").write_text("controller,run,trial,mean_speed\n" + rows)
+
+
+def test_classroom_counts_the_seeds_of_the_preset_that_order_the_learners_as_the_full_run_ends(
+        tmp_path):
+    from hkrl_edu.experiments import HexapodConfig
+
+    preset = HexapodConfig.at_scale("classroom")
+    R, T = preset.runs, preset.trials
+    # the full run: hk ahead over its last 200 trials only
+    _finished(tmp_path / "full", _speeds(3, 600, np.random.default_rng(2)))
+    # the collection: 5 seeds of the preset; rl ahead up to trial T - 25, then hk ahead over the
+    # last 25 trials in seeds 0-2 only (a window of more than 25 trials would see rl ahead in all)
+    rl = np.full((5 * R, T + 20), 0.03)
+    hk = np.full((5 * R, T + 20), 0.02)
+    hk[: 3 * R, T - 25:T] = 0.05
+    _finished(tmp_path / "room", {"rl": rl, "hk": hk}, preset.trial_duration, 1, preset.physics_hz)
+    room = fs.classroom(tmp_path, "room", "full")
+    assert (room["seeds"], room["agree"]) == (5, 3)
+    assert room["full"] == {"folder": "full", "trials": "401-600", "leader": "hk"}
+    assert room["window"] == 25 and room["collection_seed"] == 1 and room["collection_runs"] == 5 * R
+    assert room["protocol"] == {"runs": R, "trials": T, "trial_duration": preset.trial_duration,
+                                "physics_hz": preset.physics_hz}
+    assert room["ci95"] == pytest.approx([0.2307, 0.8824], abs=1e-4)  # Wilson, 3 of 5
+    # the full run with rl ahead at the end: the other two seeds agree
+    _finished(tmp_path / "flip", {"rl": _speeds(3, 600, np.random.default_rng(2))["hk"],
+                                  "hk": _speeds(3, 600, np.random.default_rng(2))["rl"]})
+    flip = fs.classroom(tmp_path, "room", "flip")
+    assert flip["full"]["leader"] == "rl" and flip["agree"] == 2
+
+
+def test_classroom_refuses_a_collection_at_another_trial_length(tmp_path):
+    _finished(tmp_path / "full", _speeds(3, 600, np.random.default_rng(2)))
+    _finished(tmp_path / "room", _speeds(4, 400, np.random.default_rng(3)), trial_duration=20.0)
+    with pytest.raises(ValueError, match="trial_duration"):
+        fs.classroom(tmp_path, "room", "full")

@@ -526,7 +526,8 @@ def test_scales_are_named_presets_of_the_config_dataclasses(capsys):
     c = PendulumConfig.at_scale("classroom", seed=4)
     assert (c.experiments, c.trials, c.seed) == (10, 60, 4) and P["classroom"]["experiments"] == 10
     h = HexapodConfig.at_scale("classroom")
-    assert (h.runs, h.trials, h.trial_duration) == (H["classroom"]["runs"], 50, 10.0)
+    # the classroom study's protocol (docs/results.md, plan section 4): 1 run x 300 trials of 10 s
+    assert (h.runs, h.trials, h.trial_duration) == (H["classroom"]["runs"], 300, 10.0) == (1, 300, 10.0)
     with pytest.raises(ValueError, match="scale must be one of"):
         HexapodConfig.at_scale("huge")
     # the CLI's help reads its defaults from the presets

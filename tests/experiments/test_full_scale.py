@@ -4,7 +4,9 @@ from the shipped data, for each state of a run (not started, running, finished).
 from __future__ import annotations
 
 import copy
+from types import SimpleNamespace
 
+import numpy as np
 import pytest
 
 from hkrl_edu.experiments import full_scale
@@ -35,7 +37,23 @@ def _data():
         {"folder": "results/next", "label": "the next run", "plan_before_data": True,
          "status": "not started", "protocol": protocol, "physics_hz": None, "trials_done": 0,
          "result": None, "figure": None, "block_means": None, "ahead": None},
-    ]}
+    ], "classroom": {
+        "collection": "results/room", "collection_runs": 40, "collection_seed": 1,
+        "protocol": {"runs": 1, "trials": 300, "trial_duration": 10.0, "physics_hz": 400},
+        "window": 25, "full": {"folder": "results/new", "trials": "3801-4000", "leader": "hk"},
+        "seeds": 40, "agree": 39, "ci95": [0.8712, 0.9956]}}
+
+#: the classroom protocol of _data()["classroom"], and another one the study did not measure
+ROOM_CFG = SimpleNamespace(runs=1, trials=300, trial_duration=10.0, physics_hz=400)
+OTHER_CFG = SimpleNamespace(runs=2, trials=50, trial_duration=10.0, physics_hz=400)
+
+
+def _speeds(runs, trials, hk_last):
+    """rl at 0.03 m/s throughout; hk at 0.02, and at ``hk_last`` over the last 25 trials only (so
+    any longer window than the study's 25 puts rl ahead)."""
+    hk = np.full((runs, trials), 0.02)
+    hk[:, -25:] = hk_last
+    return {"rl": np.full((runs, trials), 0.03), "hk": hk}
 
 
 def test_a_running_run_says_how_many_trials_every_run_has_and_that_it_is_not_judged():
@@ -70,18 +88,35 @@ def test_a_run_not_started_names_its_planned_protocol_and_that_the_step_is_not_c
         "rate not yet chosen; not started yet."]
 
 
-def test_first_trials_note_sets_a_short_run_against_the_full_scale_runs():
-    summary = {"rl": {"windows": {"1-10": {"mean": 0.01}, "41-50": {"mean": 0.04}}},
-               "hk": {"windows": {"1-10": {"mean": 0.02}, "41-50": {"mean": 0.03}}}}
-    note = full_scale.first_trials_note(summary, 50, _data())
-    assert note.startswith("This run shows a hexapod's first 50 trials only; at its end rl is "
-                           "ahead. Over trials 1-200, rl was ahead in 2 of the 2 full-scale runs "
-                           "with data.")
+def test_first_trials_note_orders_by_the_studys_last_25_trials_and_cites_its_agreement():
+    note = full_scale.first_trials_note(_speeds(1, 300, 0.05), ROOM_CFG, _data())
+    assert note.startswith("This run (1 run x 300 trials of 10 s per controller, 400 Hz physics): "
+                           "over its last 25 trials hk walks at 0.050 and rl at 0.030 m/s, so hk "
+                           "is ahead.")
+    assert ("The full-scale run it is judged against, the new run (results/new), ends with hk "
+            "ahead over trials 3801-4000. The classroom study ran this protocol 40 times (results/room, seed 1): hk was ahead over the last "
+            "25 trials in 39 of 40 (Wilson 95 % 0.87-1.00).") in note
+    assert "otherwise" not in note
+    # hk behind over the last 25 trials: this run is one of the study's exceptions
+    note = full_scale.first_trials_note(_speeds(1, 300, 0.025), ROOM_CFG, _data())
+    assert "hk walks at 0.025 and rl at 0.030 m/s, so rl is ahead." in note
+    assert "one of the few that order them otherwise (1 of 40 in the study)" in note
+
+
+def test_first_trials_note_on_a_protocol_the_study_did_not_measure():
+    note = full_scale.first_trials_note(_speeds(2, 50, 0.025), OTHER_CFG, _data())
+    assert note.startswith("This run (2 runs x 50 trials of 10 s per controller, 400 Hz physics): "
+                           "over its last 25 trials hk walks at 0.025 and rl at 0.030 m/s, so rl "
+                           "is ahead. The classroom study did not measure this protocol")
     assert "The new run is, so far, with hk ahead, from trial 401 on: beyond the 50 trials" in note
     assert "The old run ends with hk ahead, from trial 2601 on: beyond the 50 trials here." in note
-    summary["hk"]["windows"]["41-50"]["mean"] = 0.05  # hk ahead here too: nothing ends otherwise
-    note = full_scale.first_trials_note(summary, 50, _data())
-    assert "at its end hk is ahead" in note and "0 of the 2" in note and "ends with" not in note
+    assert "classroom study ran" not in note
+    note = full_scale.first_trials_note(_speeds(2, 50, 0.05), OTHER_CFG, _data())
+    assert "so hk is ahead" in note and "ends with" not in note  # nothing ends otherwise
+    # a run shorter than the window is judged on all its trials
+    short = {"rl": np.full((1, 10), 0.03), "hk": np.full((1, 10), 0.04)}
+    assert "over its last 10 trials hk walks at 0.040" in full_scale.first_trials_note(
+        short, SimpleNamespace(trial_duration=10.0, physics_hz=400), _data())
 
 
 def test_the_shipped_data_loads_and_names_shipped_figures():
@@ -98,14 +133,14 @@ def test_quickstart_part_copies_the_shipped_figures_and_wraps_plain_text(tmp_pat
     from hkrl_edu import cli
 
     monkeypatch.setattr(full_scale, "load", _data)
-    summary = {c: {"windows": {"1-50": {"mean": m}}} for c, m in (("rl", 0.04), ("hk", 0.03))}
-    lines = cli._full_scale_lines(tmp_path, summary, 50)
+    lines = cli._full_scale_lines(tmp_path, _speeds(1, 300, 0.05), ROOM_CFG)
     text = "\n".join(lines)
     assert (tmp_path / "full_scale_fig4_10runs_100hz.png").read_bytes() == \
         full_scale.figure_bytes("fig4_10runs_100hz.png")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["full_scale_fig4_10runs_100hz.png"]
     assert "still running: every run has 730 of its 4000 trials" in " ".join(text.split())
     assert "the next run (results/next): no figure yet, it is not started" in text
+    assert "in 39 of 40 (Wilson 95 % 0.87-1.00)" in " ".join(text.split())
     assert "**" not in text and "decides:" not in text
     assert all(line.startswith("  ") and len(line) <= 98 for line in lines), text
 

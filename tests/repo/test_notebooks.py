@@ -2,7 +2,8 @@
 exercise convention that ``hkrl_edu.grading`` relies on.
 
 * every notebook executes top to bottom without error (nbclient, kernel ``python3``, in a temporary
-  working directory so nothing is written next to the notebooks), within a time budget;
+  working directory so nothing is written next to the notebooks), with a per-cell hang guard (no
+  timed assertion);
 * every registered equation has exactly one markdown heading containing ``Eq. (LABEL)`` across all
   notebooks, no heading names another label or two labels, and no other heading contains ``Eq. (``;
 * every equation section has the formula, ``show("LABEL")``, one ``# Exercise: Eq. (LABEL)`` cell
@@ -17,7 +18,6 @@ import ast
 import inspect
 import json
 import re
-import time
 from pathlib import Path
 
 import pytest
@@ -31,9 +31,11 @@ EXPECTED = [
     "00_overview.ipynb", "01_continuous_rl.ipynb", "02_homeokinesis.ipynb", "03_pendulum.ipynb",
     "04_hexapod.ipynb", "05_beyond.ipynb",
 ]
-#: Wall-clock budget per notebook (s).  They take well under a minute each on two cores; the margin
-#: is for loaded CI machines.
-NOTEBOOK_BUDGET = 300
+#: A hang guard, not a speed claim (s): nbclient stops a cell that runs longer.  The longest cell
+#: is notebook 04's classroom Fig. 4 run, 1 run x 300 trials of 10 s per controller, about 5 min on
+#: 2 idle cores (docs/results.md, "Fig. 4, the whole claim", section 4); the margin is for loaded
+#: machines.  How long the notebooks take is measured, not asserted (docs/benchmarks.md).
+CELL_TIMEOUT = 1200
 KERNEL = "python3"
 #: Names under which the notebooks import the package; exercise solutions may not use them.
 PACKAGE_NAMES = {"hkrl_edu", "ac", "hk", "ng", "noise", "pend", "hx", "show", "check"}
@@ -192,8 +194,9 @@ def test_kernel_colab_cell_and_scale_switch():
 # execution
 
 
-#: The three notebooks that take most of a minute each (the pendulum's, 42 s on a clean clone on
-#: 2 cores on 2026-12-24, the hexapod's, and the variants'): they run with ``-m slow``, and the
+#: The three notebooks that take most of a minute or more (the pendulum's, 42 s on a clean clone on
+#: 2 cores on 2026-12-24, the hexapod's, about 6 min with its classroom run, and the variants'):
+#: they run with ``-m slow``, and the
 #: course site's build in .ci/run executes every notebook anyway (a cell that fails, or an assert
 #: in it, fails the build), so CI executes all six on every run.  The default suite keeps the
 #: three short ones (00-02).
@@ -207,12 +210,9 @@ def test_notebook_executes(path, tmp_path):
     nbformat = pytest.importorskip("nbformat")
     nbclient = pytest.importorskip("nbclient")
     nb = nbformat.read(path, as_version=4)
-    client = nbclient.NotebookClient(nb, timeout=NOTEBOOK_BUDGET, kernel_name=KERNEL,
+    client = nbclient.NotebookClient(nb, timeout=CELL_TIMEOUT, kernel_name=KERNEL,
                                      resources={"metadata": {"path": str(tmp_path)}})
-    t0 = time.perf_counter()
-    client.execute()  # raises CellExecutionError, naming the cell, on any error
-    elapsed = time.perf_counter() - t0
-    assert elapsed < NOTEBOOK_BUDGET, f"{path.name} took {elapsed:.0f} s > {NOTEBOOK_BUDGET} s"
+    client.execute()  # raises CellExecutionError, naming the cell, on any error (or a hang)
     for cell in nb.cells:
         if cell.cell_type != "code":
             continue

@@ -132,11 +132,13 @@ import json, sys
 from pathlib import Path
 import hkrl_edu
 from hkrl_edu.cli import _full_scale_lines
-from hkrl_edu.experiments import full_scale
-summary = {c: {"windows": {"1-50": {"mean": m}}} for c, m in (("rl", 0.04), ("hk", 0.03))}
+import numpy as np
+from hkrl_edu.experiments import HexapodConfig, full_scale
+cfg = HexapodConfig.at_scale("classroom")
+speeds = {"rl": np.full((cfg.runs, cfg.trials), 0.03), "hk": np.full((cfg.runs, cfg.trials), 0.04)}
 out = Path.cwd() / "q"
 out.mkdir()
-lines = _full_scale_lines(out, summary, 50)
+lines = _full_scale_lines(out, speeds, cfg)
 print(json.dumps({"package": hkrl_edu.__file__, "lines": lines, "report": full_scale.report(),
                   "copied": sorted(p.name for p in out.iterdir())}))
 """
@@ -148,8 +150,10 @@ def test_installed_wheel_tells_the_committed_full_scale_runs_as_the_checkout_doe
     finished, and its figure copied byte for byte from the one results/ holds."""
     import json
 
+    import numpy as np
+
     from hkrl_edu.cli import _full_scale_lines
-    from hkrl_edu.experiments import full_scale
+    from hkrl_edu.experiments import HexapodConfig, full_scale
 
     venv, bindir, env, work = installed
     res = subprocess.run([str(bindir / "python"), "-c", QUICKSTART_PART], cwd=work, env=env,
@@ -169,12 +173,17 @@ def test_installed_wheel_tells_the_committed_full_scale_runs_as_the_checkout_doe
             assert f"every run has {run['trials_done']} of its" in paragraph
         else:
             assert "not started yet" in paragraph
-    summary = {c: {"windows": {"1-50": {"mean": m}}} for c, m in (("rl", 0.04), ("hk", 0.03))}
+    cfg = HexapodConfig.at_scale("classroom")
+    speeds = {"rl": np.full((cfg.runs, cfg.trials), 0.03),
+              "hk": np.full((cfg.runs, cfg.trials), 0.04)}
     (work / "m").mkdir()  # a name as long as "q": the lines wrap alike
-    mine = _full_scale_lines(work / "m", summary, 50)
+    mine = _full_scale_lines(work / "m", speeds, cfg)
     assert [line.replace(str(work / "q"), "OUT") for line in got["lines"]] == \
         [line.replace(str(work / "m"), "OUT") for line in mine]
     assert not any("not here" in line or "installed without" in line for line in got["lines"])
+    # the classroom study's count for the preset, from the installed package data
+    room = data["classroom"]
+    assert f"in {room['agree']} of {room['seeds']} (Wilson" in " ".join(" ".join(got["lines"]).split())
 
 
 # ------------------------------------------------------------------------------------------------
