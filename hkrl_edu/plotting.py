@@ -132,12 +132,19 @@ def _runs_and_quartiles(ax, data: dict, every: int) -> None:
         shift = (k - 0.5) * 0.12 * every  # the two controllers' points side by side
         for row in blocks:
             ax.plot(x + shift, row, ".", color=COLORS.get(c), ms=3, alpha=0.5)
+        if len(blocks) == 1:  # one run: its block means, no spread to show
+            ax.plot(x + shift, blocks[0], color=COLORS.get(c), marker="o", ms=4, lw=1.2,
+                    label=LABELS.get(c, c))
+            continue
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)
             q1, med, q3 = np.nanpercentile(blocks, [25, 50, 75], axis=0)
         ax.errorbar(x + shift, med, yerr=[med - q1, q3 - med], color=COLORS.get(c), marker="o",
                     ms=4, capsize=2, lw=1.2, label=LABELS.get(c, c))
-    ax.plot([], [], " ", label="median, bars: interquartile range; dots: each run")
+    if max(len(a) for a in data.values()) == 1:
+        ax.plot([], [], " ", label="one run per controller: no spread to show")
+    else:
+        ax.plot([], [], " ", label="median, bars: interquartile range; dots: each run")
     ax.set_xlabel(f"trial (means of {every}-trial blocks, at the block's last trial)")
     ax.set_ylabel("mean speed per trial (m/s)")
     ax.set_ylim(bottom=0)
@@ -208,7 +215,7 @@ def plot_hexapod(data: dict, path=None, every: int | None = None, window: int = 
                     a2.plot(np.arange(w, len(row) + 1), np.convolve(row, np.ones(w) / w, "valid"),
                             color=COLORS.get(c), lw=0.6, alpha=0.6)
     a2.set_ylim(bottom=0)
-    a2.plot([], [], " ", label="thick: mean over runs; thin: each run")
+    a2.plot([], [], " ", label="thick: mean over runs; thin: each run" if runs > 1 else "one run")
     length = getattr(cfg, "trial_duration", None)
     caption = ("Speed: the thorax's x-y displacement over the last 1 s, per control step, "
                f"averaged over the {f'{length:g} s ' if length else ''}trial (m/s).")

@@ -73,3 +73,21 @@ def test_fig4_side_by_side_shares_a_y_axis_from_zero_and_draws_only_whole_blocks
     assert "trials 1-130 so far" in a2.get_title()
     for ax in (a1, a2):
         assert ax.get_xlabel() and "(m/s)" in ax.get_ylabel()
+
+
+def test_fig4_of_one_run_draws_its_block_means_says_there_is_no_spread_and_names_the_trial_length():
+    rng = np.random.default_rng(3)
+    data = {"rl": 0.02 + 0.01 * rng.random((1, 300)), "hk": 0.01 + 0.03 * rng.random((1, 300))}
+    cfg = SimpleNamespace(physics_hz=400, trial_duration=10.0)
+    fig = plotting.plot_hexapod(data, cfg=cfg, window=25)
+    a1, a2 = fig.axes[:2]
+    for c, arr in data.items():
+        line = next(ln for ln in a1.get_lines() if ln.get_label() == plotting.LABELS[c])
+        assert np.allclose(line.get_ydata(), arr.reshape(10, 30).mean(-1))  # 30-trial blocks
+        ma = next(ln for ln in a2.get_lines() if ln.get_label() == plotting.LABELS[c])
+        assert np.isclose(ma.get_ydata()[-1], arr[0, -25:].mean())  # the note's window
+    legend = " ".join(t.get_text() for t in a1.get_legend().get_texts())
+    assert "no spread" in legend and "interquartile" not in legend
+    assert "1 run x 300 trials" in a1.get_title() and "1 runs" not in a1.get_title()
+    assert "10 s trial" in " ".join(t.get_text() for t in fig.texts)
+    assert a1.get_ylim()[0] == 0 and a2.get_ylim()[0] == 0
