@@ -113,11 +113,13 @@ def first_trials_note(speeds: dict, cfg, data: dict | None = None) -> str:
     """
     import numpy as np
 
+    from hkrl_edu.experiments.stats import CLASSROOM_WINDOW
+
     data = load() if data is None else data
     room = data.get("classroom")
     T = min(np.shape(a)[1] for a in speeds.values())
     R = min(np.shape(a)[0] for a in speeds.values())
-    w = min(room["window"] if room else 25, T)
+    w = min(room["window"] if room else CLASSROOM_WINDOW, T)
     mean = {c: float(np.mean(np.asarray(speeds[c], float)[:, T - w:T])) for c in ("rl", "hk")}
     here = "hk" if mean["hk"] > mean["rl"] else "rl"
     text = [f"This run ({_plural(R, 'run')} x {T} trials of {cfg.trial_duration:g} s per "
