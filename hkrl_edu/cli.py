@@ -480,6 +480,7 @@ def cli_quickstart(args) -> int:
         run_hexapod,
         run_pendulum,
     )
+    from hkrl_edu.experiments.stats import CLASSROOM_WINDOW
 
     out = Path(args.out)
     t0 = time.time()
@@ -498,7 +499,8 @@ def cli_quickstart(args) -> int:
     print(f"Fig. 4 (classroom scale): hexapod walking, {runs} x {hcfg.trials} trials of "
           f"{hcfg.trial_duration:g} s per controller")
     hsummary = run_hexapod(hcfg, out / "hexapod", workers=args.workers, resume=resume,
-                           force=force, progress=not args.no_progress)
+                           force=force, progress=not args.no_progress,
+                           plot_window=CLASSROOM_WINDOW)
     _print_summary("hexapod", hsummary, "speed (m/s)")
     for line in _full_scale_lines(out, load_csv(out / "hexapod" / "hexapod.csv"), hcfg):
         print(line)

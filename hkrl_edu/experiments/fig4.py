@@ -233,8 +233,10 @@ class Occupancy:
 
 
 def run_hexapod(cfg: HexapodConfig, out, *, executor=None, workers: int = 1, resume: bool = False,
-                force: bool = False, progress: bool = True) -> dict:
-    """Run Fig. 4 as configured; write CSV, JSON and figure to ``out``; return the summary."""
+                force: bool = False, progress: bool = True, plot_window: int = 50) -> dict:
+    """Run Fig. 4 as configured; write CSV, JSON and figure to ``out``; return the summary.
+    ``plot_window``: the trials of the figure's moving average (the quickstart's is the classroom
+    study's 25, so that its last point is the mean the quickstart's note compares)."""
     # everything a job builds, built once first: a value the env or a learner refuses is refused
     # before the results folder is touched
     cfg.env().close()
@@ -290,7 +292,7 @@ def run_hexapod(cfg: HexapodConfig, out, *, executor=None, workers: int = 1, res
     atomic_write(meta_path, json.dumps(meta, indent=2).encode())
     from hkrl_edu import plotting
 
-    plotting.plot_hexapod(data, out / "hexapod.png", cfg=cfg)
+    plotting.plot_hexapod(data, out / "hexapod.png", window=plot_window, cfg=cfg)
     return summary
 
 
