@@ -153,7 +153,7 @@ def classroom(root: Path, collection: str = CLASSROOM_COLLECTION,
               full: str = CLASSROOM_FULL) -> dict:
     """The classroom study's verdict on the classroom preset: of the collection's seeds run with
     the preset's protocol, how many order the learners as the finished run ``full`` does over its
-    last 200 trials (by their means over runs)."""
+    last 200 trials (its last block of :func:`ahead`; the plan's window B for 4000 trials)."""
     preset = HexapodConfig.at_scale("classroom")
     folder = Path(root) / collection
     cfg = json.loads((folder / "hexapod.config.json").read_text())
@@ -162,15 +162,16 @@ def classroom(root: Path, collection: str = CLASSROOM_COLLECTION,
             raise ValueError(f"{collection} has {name} = {cfg[name]!r}, the classroom preset "
                              f"{getattr(preset, name)!r}: it cannot judge the preset")
     data = _complete(load_csv(folder / "hexapod.csv"))
-    B = claim(_complete(load_csv(Path(root) / full / "hexapod.csv")))["B"]
-    leader = "hk" if B["mean"]["hk"] > B["mean"]["rl"] else "rl"
+    end = ahead(_complete(load_csv(Path(root) / full / "hexapod.csv")))
+    leader, last = end["controller"], end["through_trial"]
     window = min(CLASSROOM_WINDOW, preset.trials)
     a = protocol_agreement(data, preset.runs, preset.trials, window, 1 if leader == "hk" else -1)
     return {"collection": collection, "collection_runs": int(min(len(v) for v in data.values())),
             "collection_seed": cfg["seed"],
             "protocol": {"runs": preset.runs, "trials": preset.trials,
                          "trial_duration": preset.trial_duration, "physics_hz": preset.physics_hz},
-            "window": window, "full": {"folder": full, "trials": B["trials"], "leader": leader},
+            "window": window,
+            "full": {"folder": full, "trials": f"{last - BLOCK + 1}-{last}", "leader": leader},
             "seeds": a["seeds"], "agree": a["agree"], "ci95": [_g(v, 4) for v in a["ci95"]]}
 
 
